@@ -1,0 +1,266 @@
+"""Tests of the OMR plant (11) with the DC-motor model (9): structure, energy, RK4."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from importlib.util import find_spec
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+if find_spec("omrctl") is None:  # running from a source checkout without install
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python"))
+
+from omrctl.plant import (  # noqa: E402
+    DelayLine,
+    Plant,
+    PlantBank,
+    PlantParams,
+    SensorNoise,
+    WheelSpeedNoise,
+    h_matrix,
+    h_matrix_inv,
+    section4_h,
+    section4_h_array,
+    velocity_from_wheel_speeds,
+    wheel_speeds,
+)
+
+EQUAL = PlantParams(a=(0.3, 0.3, 0.3), b=(0.015, 0.015, 0.015))
+
+
+def accel_reference(p: PlantParams, xi, xi_dot, u, h=section4_h, d=(0.0, 0.0, 0.0)):
+    """xi_ddot from (11) written with matrices, independent of the plant's inlining."""
+    H = h_matrix(xi[2], p.l)
+    M = p.mass_matrix()
+    Ia = np.diag(p.a)
+    Ib = np.diag(p.b)
+    rhs = (
+        H.T @ Ia @ np.asarray(u) / p.r
+        - H.T @ Ib @ H @ np.asarray(xi_dot) / p.r**2
+        + (np.asarray(h(tuple(xi), tuple(xi_dot))) if h is not None else 0.0)
+        + np.asarray(d)
+    )
+    return np.linalg.solve(M, rhs)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_acceleration_matches_matrix_form_of_eq11(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    p = PlantParams().perturbed(rng)
+    xi = rng.uniform(-2, 2, 3)
+    xid = rng.uniform(-1, 1, 3)
+    u = rng.uniform(-5, 5, 3)
+    d = tuple(rng.uniform(-1, 1, 3).tolist())
+    fast = Plant(p, xi0=xi, xi_dot0=xid)  # inlined Section 4 h
+    generic = Plant(p, h=lambda a, b: section4_h(a, b), xi0=xi, xi_dot0=xid)
+    nominal = Plant(p, h=None, xi0=xi, xi_dot0=xid)
+    disturbed = Plant(p, disturbance=lambda t: d, xi0=xi, xi_dot0=xid)
+    np.testing.assert_allclose(fast.acceleration(u), accel_reference(p, xi, xid, u), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(generic.acceleration(u), accel_reference(p, xi, xid, u), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(nominal.acceleration(u), accel_reference(p, xi, xid, u, h=None), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        disturbed.acceleration(u), accel_reference(p, xi, xid, u, d=d), rtol=1e-12, atol=1e-12
+    )
+
+
+def test_section4_h_values_and_array_version() -> None:
+    xi, xid = (0.3, -0.2, 0.5), (0.1, 0.4, -0.3)
+    z1, z2, z3 = xi
+    d1, d2, _ = xid
+    expect = (
+        z2 * z3 * math.cos(z1 + d1 + d2 * z3),
+        math.sin(z1 + 2) * z2 + z3 * math.cos(z2 + d1) + d2 * z3,
+        z1 * d2 * z3 / (2 + math.sin(z1 * d2 + z3 + 2)),
+    )
+    assert section4_h(xi, xid) == pytest.approx(expect, rel=1e-15)
+    arr = section4_h_array(np.array([xi, xi]), np.array([xid, xid]))
+    np.testing.assert_allclose(arr, [expect, expect], rtol=1e-14)
+
+
+def test_h_inverse_closed_form_eq7_and_wheel_speed_roundtrip() -> None:
+    rng = np.random.default_rng(5)
+    for theta in rng.uniform(-4, 4, 5):
+        H = h_matrix(theta, 0.4)
+        np.testing.assert_allclose(h_matrix_inv(theta, 0.4), np.linalg.inv(H), atol=1e-12)
+        xid = rng.normal(size=3)
+        om = wheel_speeds(theta, xid, 0.05, 0.4)
+        np.testing.assert_allclose(om, H @ xid / 0.05, atol=1e-12)
+        np.testing.assert_allclose(velocity_from_wheel_speeds(theta, om, 0.05, 0.4), xid, atol=1e-12)
+
+
+def test_back_emf_dissipates_energy_with_zero_input() -> None:
+    # u = 0, h = 0: d/dt (1/2 xi_dot^T M xi_dot) = -r^-2 |I_b^(1/2) H xi_dot|^2 <= 0
+    plant = Plant(h=None, xi0=(0.0, 0.0, 0.3), xi_dot0=(0.5, -0.3, 1.0))
+    energies = [plant.kinetic_energy()]
+    for _ in range(3000):
+        plant.advance((0.0, 0.0, 0.0), 1e-3)
+        energies.append(plant.kinetic_energy())
+    diffs = np.diff(energies)
+    assert np.all(diffs <= 1e-15)
+    assert energies[-1] < 0.2 * energies[0]
+    # long horizon: the robot coasts to rest
+    plant.advance((0.0, 0.0, 0.0), 30.0)
+    assert max(abs(v) for v in plant.xi_dot) < 1e-4
+
+
+def _analytic_equal_motors(p: PlantParams, xi0, v0, t):
+    """u = 0, h = 0 and equal b_i: H^T H = diag(3/2, 3/2, 3 l^2), so each axis decays."""
+    b = p.b[0]
+    k_lin = 1.5 * b / (p.r**2 * p.m)
+    k_rot = 3.0 * p.l**2 * b / (p.r**2 * p.J)
+    ks = (k_lin, k_lin, k_rot)
+    xi = [xi0[i] + v0[i] / ks[i] * (1.0 - math.exp(-ks[i] * t)) for i in range(3)]
+    v = [v0[i] * math.exp(-ks[i] * t) for i in range(3)]
+    return np.array(xi), np.array(v)
+
+
+def _run(p: PlantParams, xi0, v0, t_end: float, dt: float, **kw) -> Plant:
+    plant = Plant(p, xi0=xi0, xi_dot0=v0, max_step=10.0, **kw)
+    n = round(t_end / dt)
+    for _ in range(n):
+        plant.advance((0.0, 0.0, 0.0), dt)
+    return plant
+
+
+def test_matches_analytic_solution_for_equal_motors() -> None:
+    xi0, v0 = (0.1, -0.2, 0.7), (0.4, 0.2, -0.8)
+    plant = _run(EQUAL, xi0, v0, 2.0, 1e-3, h=None)
+    xi, v = _analytic_equal_motors(EQUAL, xi0, v0, 2.0)
+    np.testing.assert_allclose(plant.xi, xi, atol=1e-11)
+    np.testing.assert_allclose(plant.xi_dot, v, atol=1e-11)
+
+
+def test_rk4_fourth_order_convergence_on_analytic_case() -> None:
+    xi0, v0 = (0.0, 0.0, 0.0), (0.4, 0.2, -0.8)
+    xi_ex, v_ex = _analytic_equal_motors(EQUAL, xi0, v0, 2.0)
+    errs = []
+    for dt in (0.05, 0.025, 0.0125):
+        pl = _run(EQUAL, xi0, v0, 2.0, dt, h=None)
+        errs.append(np.abs(np.r_[pl.xi, pl.xi_dot] - np.r_[xi_ex, v_ex]).max())
+    orders = [math.log2(errs[i] / errs[i + 1]) for i in range(2)]
+    assert all(3.75 < q < 4.25 for q in orders), (errs, orders)
+
+
+def test_rk4_fourth_order_with_input_and_nonlinearity() -> None:
+    # Richardson-style: errors against a fine solution shrink ~16x per halving.
+    xi0, v0, u = (0.2, -0.1, 0.3), (0.1, 0.2, -0.3), (2.0, -1.0, 1.5)
+
+    def final(dt: float) -> np.ndarray:
+        pl = Plant(xi0=xi0, xi_dot0=v0, max_step=10.0)
+        for _ in range(round(1.0 / dt)):
+            pl.advance(u, dt)
+        return np.r_[pl.xi, pl.xi_dot]
+
+    ref = final(1e-3)
+    e1 = np.abs(final(0.04) - ref).max()
+    e2 = np.abs(final(0.02) - ref).max()
+    assert 12.0 < e1 / e2 < 20.0, (e1, e2)
+
+
+def test_internal_step_is_bounded_by_max_step() -> None:
+    u = (1.0, 2.0, -1.0)
+    a = Plant(xi0=(0.1, 0.1, 0.1))
+    b = Plant(xi0=(0.1, 0.1, 0.1))
+    a.advance(u, 0.01)  # 10 internal steps of 1 ms
+    for _ in range(10):
+        b.advance(u, 1e-3)
+    np.testing.assert_allclose(a.xi, b.xi, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(a.xi_dot, b.xi_dot, rtol=0, atol=1e-13)
+    assert a.t == pytest.approx(0.01)
+    c = Plant(xi0=(0.1, 0.1, 0.1), max_step=10.0)
+    c.advance(u, 0.01, substeps=10)
+    np.testing.assert_allclose(c.xi, b.xi, rtol=0, atol=1e-14)
+
+
+def test_constant_disturbance_gives_terminal_velocity() -> None:
+    F = 0.3
+    plant = Plant(EQUAL, h=None, disturbance=lambda t: (F, 0.0, 0.0))
+    plant.advance((0.0, 0.0, 0.0), 25.0)
+    v_inf = F * EQUAL.r**2 / (1.5 * EQUAL.b[0])
+    assert plant.xi_dot[0] == pytest.approx(v_inf, rel=1e-4)
+    assert abs(plant.xi_dot[1]) < 1e-9 and abs(plant.xi_dot[2]) < 1e-9
+
+
+def test_voltage_drives_expected_direction() -> None:
+    # pure rotation: equal voltages give H^T I_a u ∝ [.., .., l sum(a_i u_i)] only in theta for equal a
+    plant = Plant(EQUAL, h=None)
+    acc = plant.acceleration((1.0, 1.0, 1.0))
+    assert abs(acc[0]) < 1e-12 and abs(acc[1]) < 1e-12
+    assert acc[2] == pytest.approx(EQUAL.l * 3 * EQUAL.a[0] / EQUAL.r / EQUAL.J)
+
+
+def test_plant_bank_matches_scalar_plants() -> None:
+    rng = np.random.default_rng(3)
+    params = [PlantParams().perturbed(rng) for _ in range(4)]
+    xi0 = rng.uniform(-0.3, 0.3, (4, 3))
+    v0 = rng.uniform(-0.3, 0.3, (4, 3))
+    u = rng.uniform(-3, 3, (4, 3))
+    bank = PlantBank(params)
+    bank.reset(xi0, v0)
+    singles = [Plant(p, xi0=xi0[i], xi_dot0=v0[i]) for i, p in enumerate(params)]
+    for _ in range(200):
+        bank.advance(u, 1e-3)
+        for i, s in enumerate(singles):
+            s.advance(u[i].tolist(), 1e-3)
+    np.testing.assert_allclose(bank.xi, [s.xi for s in singles], rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(bank.xi_dot, [s.xi_dot for s in singles], rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(
+        bank.wheel_speeds(), [s.wheel_speeds() for s in singles], rtol=1e-11, atol=1e-12
+    )
+    assert bank.t == pytest.approx(0.2)
+
+
+def test_perturbed_params_bounds_and_determinism() -> None:
+    base = PlantParams()
+    a = base.perturbed(42, spread=0.3)
+    b = base.perturbed(np.random.default_rng(42), spread=0.3)
+    assert a == b
+    assert a != base
+    assert a.r == base.r and a.l == base.l  # geometry exact by default
+    for name in ("m", "J"):
+        assert 0.7 * getattr(base, name) <= getattr(a, name) <= 1.3 * getattr(base, name)
+    for name in ("a", "b"):
+        for x, x0 in zip(getattr(a, name), getattr(base, name)):
+            assert 0.7 * x0 <= x <= 1.3 * x0
+    g = base.perturbed(1, names=("l",))
+    assert g.m == base.m and g.l != base.l
+    s = base.scaled({"m": 2.0, "a": (1.0, 0.5, 2.0)})
+    assert s.m == 20.0 and s.a == pytest.approx((0.2, 0.15, 0.8))
+    with pytest.raises(KeyError):
+        base.scaled({"q": 1.0})
+    with pytest.raises(ValueError):
+        PlantParams(m=-1.0)
+
+
+def test_sensor_noise_statistics_and_delay_line() -> None:
+    noise = SensorNoise(sigma_xi=(0.01, 0.02, 0.0), sigma_xi_dot=0.1, seed=0)
+    samples = np.array([sum(noise((1.0, 2.0, 3.0), (0.0, 0.0, 0.0)), ()) for _ in range(20000)])
+    np.testing.assert_allclose(samples.mean(axis=0), [1, 2, 3, 0, 0, 0], atol=4e-3)
+    np.testing.assert_allclose(samples.std(axis=0), [0.01, 0.02, 0.0, 0.1, 0.1, 0.1], rtol=0.03)
+
+    enc = WheelSpeedNoise(sigma_omega=0.0)
+    xi, xid = (0.1, 0.2, 0.9), (0.3, -0.1, 0.2)
+    m_xi, m_xid = enc(xi, xid)
+    assert m_xi == xi
+    np.testing.assert_allclose(m_xid, xid, atol=1e-12)
+
+    line: DelayLine[int] = DelayLine(2)
+    assert [line.push(k) for k in range(5)] == [0, 0, 0, 1, 2]
+    assert [DelayLine(0).push(k) for k in range(3)] == [0, 1, 2]
+
+
+def test_plant_speed_budget() -> None:
+    # 20 s at 1 kHz = 20 000 ZOH steps x 4 RK4 stages; brief: well under 1.5 s.
+    plant = Plant(xi0=(0.1, 0.1, 0.1))
+    u = [1.0, -0.5, 0.3]
+    adv = plant.advance
+    t0 = time.perf_counter()
+    for _ in range(20000):
+        adv(u, 1e-3)
+    elapsed = time.perf_counter() - t0
+    assert elapsed < 1.5, elapsed
+    assert all(math.isfinite(v) for v in plant.xi)
