@@ -1,0 +1,209 @@
+//! Prescribed performance, eqs (14)–(21): the performance function ρ (15), the error
+//! transformation ε = atanh(e/ρ) (16)–(18), its derivative (19), the sliding variable
+//! `s = ε̇ + λ_s ε` (20), and the corrected s-dynamics of ERRATA item 3:
+//!
+//! ```text
+//! ṡ_i = (ρ_i g_i)⁻¹ (ξ̈_i + ψ_i),        G = diag(ρ_i g_i),  g_i = 1 − x_i²,
+//! ψ_i = −ξ̈_d,i + ρ_i (2 x_i ẋ_i² / g_i + λ_s ẋ_i) − 2 ẋ_i ρ̇_i − x_i ρ̈_i,
+//! x_i = e_i/ρ_i,  ẋ_i = ė_i/ρ_i − e_i ρ̇_i/ρ_i².
+//! ```
+//!
+//! (This ψ is ERRATA item 3's expression with `ė = ρẋ + xρ̇` substituted; the two are
+//! algebraically equal, see `docs/derivation.md`.)
+
+use crate::scalar::{c, Real};
+use nalgebra::Vector3;
+
+/// Performance function parameters of eq (15), per axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Funnel<T> {
+    /// `ρ_{0,i}`: the bound at `t = 0`.
+    pub rho_0: Vector3<T>,
+    /// `ρ_{∞,i}`: the steady-state bound (`0 < ρ_∞ < ρ_0`).
+    pub rho_inf: Vector3<T>,
+    /// `α_{0,i}`: the decay rate (1/s).
+    pub alpha_0: Vector3<T>,
+}
+
+/// `ρ(t)` and its first two time derivatives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bound<T> {
+    /// `ρ_i(t)`, eq (15).
+    pub rho: Vector3<T>,
+    /// `ρ̇_i(t) = −α_0 (ρ_0 − ρ_∞) e^{−α_0 t}`.
+    pub rho_dot: Vector3<T>,
+    /// `ρ̈_i(t) = α_0² (ρ_0 − ρ_∞) e^{−α_0 t}`.
+    pub rho_ddot: Vector3<T>,
+}
+
+impl<T: Real> Funnel<T> {
+    /// Eq (15) and its derivatives at time `t` (seconds since the funnel started).
+    #[inline]
+    pub fn at(&self, t: T) -> Bound<T> {
+        let mut b = Bound {
+            rho: self.rho_inf,
+            rho_dot: Vector3::zeros(),
+            rho_ddot: Vector3::zeros(),
+        };
+        for i in 0..3 {
+            let d = (self.rho_0[i] - self.rho_inf[i]) * (-self.alpha_0[i] * t).exp();
+            b.rho[i] += d;
+            b.rho_dot[i] = -self.alpha_0[i] * d;
+            b.rho_ddot[i] = self.alpha_0[i] * self.alpha_0[i] * d;
+        }
+        b
+    }
+}
+
+/// The transformed error and everything the control law needs from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transformed<T> {
+    /// `x_i = e_i/ρ_i`, clamped to `[−x_max, x_max]` (see [`transform`]).
+    pub x: Vector3<T>,
+    /// `ẋ_i = ė_i/ρ_i − e_i ρ̇_i/ρ_i²` (from the unclamped `e`).
+    pub x_dot: Vector3<T>,
+    /// `ε_i = atanh(x_i)`, eq (18).
+    pub eps: Vector3<T>,
+    /// `ε̇_i = ẋ_i / g_i`, eq (19).
+    pub eps_dot: Vector3<T>,
+    /// `s = ε̇ + λ_s ε`, eq (20).
+    pub s: Vector3<T>,
+    /// Diagonal of `G = diag(ρ_i g_i)` (ERRATA item 3).
+    pub big_g: Vector3<T>,
+    /// `ψ` of ERRATA item 3 (the corrected eq 23).
+    pub psi: Vector3<T>,
+    /// `true` when some `|e_i| ≥ x_max ρ_i`, i.e. the error reached or left the funnel
+    /// wall and the clamp was applied.
+    pub violated: bool,
+}
+
+/// The error transformation (16)–(20) and the s-dynamics terms of ERRATA item 3.
+///
+/// `e = ξ − ξ_d`, `e_dot = ξ̇ − ξ̇_d`, `xi_d_ddot = ξ̈_d`. When `|e_i|/ρ_i ≥ x_max`
+/// (a push, a collision, a bad start) eq (18) is undefined or ill-conditioned: the ratio
+/// is clamped to `±x_max` (keeping its sign), `violated` is set, and every quantity stays
+/// finite. The rate `ẋ` keeps its true value, so the law keeps pushing the error back and
+/// the transform recovers by itself once the error is inside again.
+#[inline]
+pub fn transform<T: Real>(
+    bound: &Bound<T>,
+    e: &Vector3<T>,
+    e_dot: &Vector3<T>,
+    xi_d_ddot: &Vector3<T>,
+    lambda_s: T,
+    x_max: T,
+) -> Transformed<T> {
+    let two = c::<T>(2.0);
+    let mut out = Transformed {
+        x: Vector3::zeros(),
+        x_dot: Vector3::zeros(),
+        eps: Vector3::zeros(),
+        eps_dot: Vector3::zeros(),
+        s: Vector3::zeros(),
+        big_g: Vector3::zeros(),
+        psi: Vector3::zeros(),
+        violated: false,
+    };
+    for i in 0..3 {
+        let rho = bound.rho[i];
+        let rho_dot = bound.rho_dot[i];
+        let mut x = e[i] / rho;
+        if x.abs() >= x_max {
+            out.violated = true;
+            x = if x > T::zero() { x_max } else { -x_max };
+        }
+        let x_dot = e_dot[i] / rho - e[i] * rho_dot / (rho * rho);
+        let g = T::one() - x * x;
+        let eps = x.atanh();
+        let eps_dot = x_dot / g;
+        out.x[i] = x;
+        out.x_dot[i] = x_dot;
+        out.eps[i] = eps;
+        out.eps_dot[i] = eps_dot;
+        out.s[i] = eps_dot + lambda_s * eps;
+        out.big_g[i] = rho * g;
+        out.psi[i] = -xi_d_ddot[i] + rho * (two * x * x_dot * x_dot / g + lambda_s * x_dot)
+            - two * x_dot * rho_dot
+            - x * bound.rho_ddot[i];
+    }
+    out
+}
+
+/// ψ exactly as printed in eq (23) of the paper, kept only so that the test suite can show
+/// that it fails the s-dynamics identity (ERRATA item 3). Not used by the controller.
+#[doc(hidden)]
+pub fn psi_as_printed<T: Real>(
+    bound: &Bound<T>,
+    e: &Vector3<T>,
+    e_dot: &Vector3<T>,
+    xi_d_ddot: &Vector3<T>,
+    lambda_s: T,
+) -> Vector3<T> {
+    let two = c::<T>(2.0);
+    let mut psi = Vector3::zeros();
+    for i in 0..3 {
+        let (rho, rd, rdd) = (bound.rho[i], bound.rho_dot[i], bound.rho_ddot[i]);
+        let (ei, edi) = (e[i], e_dot[i]);
+        let x = ei / rho;
+        let g = T::one() - x * x;
+        let a = edi - x * rd;
+        psi[i] = two * x / g
+            * (a * a
+                + (-(xi_d_ddot[i] + two * edi / rho * rd)
+                    + (two * ei / (rho * rho) * rd * rd - x * rdd))
+                + lambda_s * a);
+    }
+    psi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn funnel() -> Funnel<f64> {
+        Funnel {
+            rho_0: Vector3::new(0.5, 0.4, 0.6),
+            rho_inf: Vector3::new(0.05, 0.02, 0.1),
+            alpha_0: Vector3::new(0.5, 1.0, 2.0),
+        }
+    }
+
+    #[test]
+    fn rho_derivatives_match_finite_differences() {
+        let f = funnel();
+        let h = 1e-5;
+        for &t in &[0.0, 0.3, 2.0, 7.0] {
+            let b = f.at(t);
+            let (bp, bm) = (f.at(t + h), f.at(t - h));
+            assert_relative_eq!(b.rho_dot, (bp.rho - bm.rho) / (2.0 * h), epsilon = 1e-8);
+            assert_relative_eq!(
+                b.rho_ddot,
+                (bp.rho_dot - bm.rho_dot) / (2.0 * h),
+                epsilon = 1e-8
+            );
+        }
+        assert_relative_eq!(f.at(0.0).rho, f.rho_0, epsilon = 1e-15);
+        assert_relative_eq!(f.at(1e3).rho, f.rho_inf, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn clamps_outside_the_funnel_and_recovers() {
+        let f = funnel();
+        let b = f.at(0.0);
+        let z = Vector3::zeros();
+        let out = transform(&b, &Vector3::new(0.7, -0.4, 0.0), &z, &z, 1.0, 0.999);
+        assert!(out.violated);
+        assert_eq!(out.x[0], 0.999);
+        assert_eq!(out.x[1], -0.999);
+        assert!(out
+            .s
+            .iter()
+            .chain(out.psi.iter())
+            .chain(out.big_g.iter())
+            .all(|v| v.is_finite()));
+        let back = transform(&b, &Vector3::new(0.2, -0.1, 0.0), &z, &z, 1.0, 0.999);
+        assert!(!back.violated);
+        assert_relative_eq!(back.eps[0], (0.2f64 / 0.5).atanh(), epsilon = 1e-15);
+    }
+}

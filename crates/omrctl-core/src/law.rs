@@ -1,0 +1,190 @@
+//! The control law, eqs (27), (30)–(32), with the boundary layer of Remark 1 and a
+//! direction-preserving voltage limit.
+
+use crate::scalar::Real;
+use nalgebra::{Matrix3, Vector3};
+
+/// The smooth switch ϱ of eq (32) and `ϱ / det`, both finite for every `det`.
+///
+/// `ϱ = 1 − exp(−(det/w)²)`. `ϱ/det = −expm1(−(det/w)²)/det`, with the limit 0 at
+/// `det = 0` (property P1), so the adaptive term never divides by the determinant.
+#[inline]
+pub fn switch<T: Real>(det: T, w: T) -> (T, T) {
+    let z = det / w;
+    let q = -(-(z * z)).exp_m1();
+    let q_over_det = if det == T::zero() || !q.is_finite() {
+        T::zero()
+    } else {
+        q / det
+    };
+    (q, q_over_det)
+}
+
+/// `ϱ·u_a` of eqs (27)/(31): `ϱ u_a = −(ϱ/det) adj(B̂) v` with `B̂ = Y_aᵀ ϑ̂_a` and
+/// `v = k_s G s + ϑ̂_bᵀ Y_b + ψ`.
+///
+/// Written with the adjugate, `ϱ B̂⁻¹ = (ϱ/det) adj(B̂)`, so it is bounded by property
+/// P2 and tends to 0 as `det → 0` (P1), with no division by `det`.
+#[inline]
+pub fn adaptive_share<T: Real>(b_hat: &Matrix3<T>, v: &Vector3<T>, q_over_det: T) -> Vector3<T> {
+    -(adjugate(b_hat) * v) * q_over_det
+}
+
+/// The adjugate (transposed cofactor matrix) of a 3×3 matrix: `A adj(A) = det(A) I`.
+#[inline]
+pub fn adjugate<T: Real>(a: &Matrix3<T>) -> Matrix3<T> {
+    let m = |r0: usize, r1: usize, c0: usize, c1: usize| {
+        a[(r0, c0)] * a[(r1, c1)] - a[(r0, c1)] * a[(r1, c0)]
+    };
+    Matrix3::new(
+        m(1, 2, 1, 2),
+        -m(0, 2, 1, 2),
+        m(0, 1, 1, 2),
+        -m(1, 2, 0, 2),
+        m(0, 2, 0, 2),
+        -m(0, 1, 0, 2),
+        m(1, 2, 0, 1),
+        -m(0, 2, 0, 1),
+        m(0, 1, 0, 1),
+    )
+}
+
+/// The sliding-mode term `u_s` of eq (31), with Remark 1's boundary layer, written as
+/// `u_s = −K H G⁻¹ s` with the scalar gain
+///
+/// ```text
+/// K = (1/g_o) (k_s + |G⁻¹(ϑ̂_bᵀY_b + ψ)| / max(|s|, φ))
+/// ```
+///
+/// `φ = boundary_layer`; with `φ = 0` this is the literal sign-function form of (31)
+/// (`s/|s|`, taken as 0 at `s = 0`). `K` is then limited to `gain_cap` (the sampled-data
+/// limit of `docs/derivation.md` §4; `+∞` leaves the paper's gain). Returns `(u_s, K)`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn sliding_term<T: Real>(
+    h: &Matrix3<T>,
+    g_inv: &Vector3<T>,
+    s: &Vector3<T>,
+    eta_hat_plus_psi: &Vector3<T>,
+    k_s: T,
+    g_o: T,
+    boundary_layer: T,
+    gain_cap: T,
+) -> (Vector3<T>, T) {
+    let robust = g_inv.component_mul(eta_hat_plus_psi).norm();
+    let ns = s.norm();
+    let den = if ns > boundary_layer {
+        ns
+    } else {
+        boundary_layer
+    };
+    let robust_gain = if den > T::zero() {
+        robust / den
+    } else {
+        T::zero()
+    };
+    let mut k = (k_s + robust_gain) / g_o;
+    if k > gain_cap {
+        k = gain_cap;
+    }
+    (-(h * g_inv.component_mul(s)) * k, k)
+}
+
+/// The sampled-data gain limit of the sliding-mode term (`docs/derivation.md` §4):
+/// `K_max = 1 / (h · b_max · max_i G⁻¹_i²)`, so that one sampling interval `h` of
+/// `ṡ = −K G⁻¹ B H G⁻¹ s` cannot overshoot `s = 0` when `½‖BH + HᵀBᵀ‖ ≤ b_max`.
+/// `+∞` when `h = 0` (first step) or `b_max = +∞` (the paper's gain).
+#[inline]
+pub fn sampled_gain_cap<T: Real>(dt: T, b_max: T, g_inv: &Vector3<T>) -> T {
+    let gmax = g_inv.amax();
+    let den = dt * b_max * gmax * gmax;
+    if den > T::zero() && den.is_finite() {
+        T::one() / den
+    } else {
+        T::one() / T::zero()
+    }
+}
+
+/// Scales `u` uniformly so that no wheel voltage exceeds `u_max` (direction preserved).
+/// Returns the limited voltage, the scale `κ ∈ (0, 1]` and whether the limit acted.
+#[inline]
+pub fn saturate<T: Real>(u: &Vector3<T>, u_max: T) -> (Vector3<T>, T, bool) {
+    let peak = u.amax();
+    if peak > u_max {
+        let kappa = u_max / peak;
+        (u * kappa, kappa, true)
+    } else {
+        (*u, T::one(), false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn adjugate_gives_inverse_times_det() {
+        let a = Matrix3::new(2.0, -1.0, 0.3, 0.5, 4.0, 1.0, -2.0, 0.1, 3.0);
+        assert_relative_eq!(
+            a * adjugate(&a),
+            Matrix3::identity() * a.determinant(),
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn switch_properties() {
+        let w: f64 = 0.5;
+        assert_eq!(switch(0.0, w), (0.0, 0.0));
+        let (q, qd) = switch(1e-200f64, w);
+        assert!(q >= 0.0 && qd.is_finite() && qd < 1e-100);
+        let (q, qd) = switch(3.99, w);
+        assert_relative_eq!(q, 1.0 - (-(3.99f64 / w).powi(2)).exp(), epsilon = 1e-15);
+        assert_relative_eq!(qd, q / 3.99, epsilon = 1e-15);
+        // P2: sup |ϱ/det| is finite (≈ 0.638/w at det ≈ 1.12 w).
+        let sup = (1..20000)
+            .map(|k| switch(k as f64 * 1e-4, w).1)
+            .fold(0.0, f64::max);
+        assert!(sup < 0.64 / w + 1e-3 && sup > 0.63 / w, "{sup}");
+        assert!(switch(f64::MAX, w).0 == 1.0 && switch(f64::MAX, w).1.is_finite());
+    }
+
+    #[test]
+    fn adaptive_share_vanishes_at_singularity() {
+        let v = Vector3::new(3.0, -2.0, 1.0);
+        let base = Matrix3::new(1.0, 0.2, 0.0, 0.0, 1.0, 0.3, 0.1, 0.0, 1.0);
+        let sing = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0); // rank 2
+        let mut last = f64::INFINITY;
+        for k in 0..12 {
+            let lam = 10f64.powi(-k);
+            let b = sing * (1.0 - lam) + base * lam;
+            let (_, qd) = switch(b.determinant(), 0.5);
+            let n = adaptive_share(&b, &v, qd).norm();
+            assert!(n.is_finite());
+            if k > 2 {
+                assert!(n < last, "k={k}: {n} !< {last}");
+            }
+            last = n;
+        }
+        assert!(last < 1e-9, "{last}");
+        let (_, qd) = switch(sing.determinant(), 0.5);
+        assert!(adaptive_share(&sing, &v, qd).iter().all(|x| x.is_finite()));
+        assert_eq!(
+            adaptive_share(&Matrix3::zeros(), &v, switch(0.0, 0.5).1),
+            Vector3::zeros()
+        );
+    }
+
+    #[test]
+    fn saturation_preserves_direction() {
+        let (u, k, on) = saturate(&Vector3::new(24.0, -6.0, 3.0), 12.0);
+        assert!(on);
+        assert_relative_eq!(k, 0.5);
+        assert_relative_eq!(u, Vector3::new(12.0, -3.0, 1.5));
+        let (u, _, on) = saturate(&Vector3::new(1.0, -2.0, 3.0), 12.0);
+        assert!(!on && u == Vector3::new(1.0, -2.0, 3.0));
+        let (_, _, on) = saturate(&Vector3::new(1e9, 0.0, 0.0), f64::INFINITY);
+        assert!(!on);
+    }
+}
