@@ -6,9 +6,12 @@ import math
 import sys
 import time
 from importlib.util import find_spec
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 if find_spec("omrctl") is None:  # running from a source checkout without install
@@ -16,10 +19,13 @@ if find_spec("omrctl") is None:  # running from a source checkout without instal
 
 from omrctl.plant import (  # noqa: E402
     DelayLine,
+    Nonlinearity,
     Plant,
     PlantBank,
     PlantParams,
     SensorNoise,
+    Vec3,
+    Vec3Like,
     WheelSpeedNoise,
     h_matrix,
     h_matrix_inv,
@@ -32,7 +38,17 @@ from omrctl.plant import (  # noqa: E402
 EQUAL = PlantParams(a=(0.3, 0.3, 0.3), b=(0.015, 0.015, 0.015))
 
 
-def accel_reference(p: PlantParams, xi, xi_dot, u, h=section4_h, d=(0.0, 0.0, 0.0)):
+FArr = npt.NDArray[np.float64]
+
+
+def accel_reference(
+    p: PlantParams,
+    xi: Vec3Like,
+    xi_dot: Vec3Like,
+    u: Vec3Like,
+    h: Nonlinearity | None = section4_h,
+    d: Sequence[float] = (0.0, 0.0, 0.0),
+) -> FArr:
     """xi_ddot from (11) written with matrices, independent of the plant's inlining."""
     H = h_matrix(xi[2], p.l)
     M = p.mass_matrix()
@@ -41,10 +57,15 @@ def accel_reference(p: PlantParams, xi, xi_dot, u, h=section4_h, d=(0.0, 0.0, 0.
     rhs = (
         H.T @ Ia @ np.asarray(u) / p.r
         - H.T @ Ib @ H @ np.asarray(xi_dot) / p.r**2
-        + (np.asarray(h(tuple(xi), tuple(xi_dot))) if h is not None else 0.0)
+        + (np.asarray(h(_v3(xi), _v3(xi_dot))) if h is not None else 0.0)
         + np.asarray(d)
     )
-    return np.linalg.solve(M, rhs)
+    out: FArr = np.linalg.solve(M, rhs)
+    return out
+
+
+def _v3(x: Vec3Like) -> Vec3:
+    return (float(x[0]), float(x[1]), float(x[2]))
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -107,7 +128,9 @@ def test_back_emf_dissipates_energy_with_zero_input() -> None:
     assert max(abs(v) for v in plant.xi_dot) < 1e-4
 
 
-def _analytic_equal_motors(p: PlantParams, xi0, v0, t):
+def _analytic_equal_motors(
+    p: PlantParams, xi0: Sequence[float], v0: Sequence[float], t: float
+) -> tuple[FArr, FArr]:
     """u = 0, h = 0 and equal b_i: H^T H = diag(3/2, 3/2, 3 l^2), so each axis decays."""
     b = p.b[0]
     k_lin = 1.5 * b / (p.r**2 * p.m)
@@ -118,7 +141,10 @@ def _analytic_equal_motors(p: PlantParams, xi0, v0, t):
     return np.array(xi), np.array(v)
 
 
-def _run(p: PlantParams, xi0, v0, t_end: float, dt: float, **kw) -> Plant:
+def _run(
+    p: PlantParams, xi0: Sequence[float], v0: Sequence[float], t_end: float, dt: float,
+    **kw: Any,
+) -> Plant:
     plant = Plant(p, xi0=xi0, xi_dot0=v0, max_step=10.0, **kw)
     n = round(t_end / dt)
     for _ in range(n):
@@ -149,11 +175,11 @@ def test_rk4_fourth_order_with_input_and_nonlinearity() -> None:
     # Richardson-style: errors against a fine solution shrink ~16x per halving.
     xi0, v0, u = (0.2, -0.1, 0.3), (0.1, 0.2, -0.3), (2.0, -1.0, 1.5)
 
-    def final(dt: float) -> np.ndarray:
+    def final(dt: float) -> FArr:
         pl = Plant(xi0=xi0, xi_dot0=v0, max_step=10.0)
         for _ in range(round(1.0 / dt)):
             pl.advance(u, dt)
-        return np.r_[pl.xi, pl.xi_dot]
+        return np.array(pl.xi + pl.xi_dot)
 
     ref = final(1e-3)
     e1 = np.abs(final(0.04) - ref).max()
@@ -250,7 +276,8 @@ def test_sensor_noise_statistics_and_delay_line() -> None:
 
     line: DelayLine[int] = DelayLine(2)
     assert [line.push(k) for k in range(5)] == [0, 0, 0, 1, 2]
-    assert [DelayLine(0).push(k) for k in range(3)] == [0, 1, 2]
+    passthrough: DelayLine[int] = DelayLine(0)
+    assert [passthrough.push(k) for k in range(3)] == [0, 1, 2]
 
 
 def test_plant_speed_budget() -> None:

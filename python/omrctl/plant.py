@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -39,6 +39,7 @@ import numpy.typing as npt
 __all__ = [
     "PHI",
     "Vec3",
+    "Vec3Like",
     "Nonlinearity",
     "Disturbance",
     "ArrayNonlinearity",
@@ -63,6 +64,9 @@ Vec3 = tuple[float, float, float]
 
 FloatArray = npt.NDArray[np.float64]
 
+Vec3Like = Sequence[float] | npt.NDArray[np.floating[Any]]
+"""Accepted input for a length-3 vector: a sequence of floats or a numpy array."""
+
 Nonlinearity = Callable[[Vec3, Vec3], Vec3]
 """``h(xi, xi_dot) -> (h1, h2, h3)``: unknown generalised force of (11)."""
 
@@ -84,7 +88,7 @@ _SQ3_2 = math.sqrt(3.0) / 2.0
 # --------------------------------------------------------------------------- params
 
 
-def _vec3(v: float | Sequence[float], name: str) -> Vec3:
+def _vec3(v: float | Vec3Like, name: str) -> Vec3:
     if isinstance(v, (int, float)):
         f = float(v)
         return (f, f, f)
@@ -234,7 +238,7 @@ def h_matrix_inv(theta: float, l: float) -> FloatArray:
     )
 
 
-def wheel_speeds(theta: float, xi_dot: Sequence[float], r: float, l: float) -> Vec3:
+def wheel_speeds(theta: float, xi_dot: Vec3Like, r: float, l: float) -> Vec3:
     """Wheel angular speeds omega = r^-1 H(theta) xi_dot, inverse kinematics (5) [rad/s]."""
     vx, vy, w = float(xi_dot[0]), float(xi_dot[1]), float(xi_dot[2])
     s, c = math.sin(theta), math.cos(theta)
@@ -249,7 +253,7 @@ def wheel_speeds(theta: float, xi_dot: Sequence[float], r: float, l: float) -> V
 
 
 def velocity_from_wheel_speeds(
-    theta: float, omega: Sequence[float], r: float, l: float
+    theta: float, omega: Vec3Like, r: float, l: float
 ) -> Vec3:
     """Forward kinematics xi_dot = r H^-1(theta) omega, Algorithm 1 line 4, using (7)."""
     o1, o2, o3 = float(omega[0]), float(omega[1]), float(omega[2])
@@ -377,8 +381,8 @@ class Plant:
         *,
         h: Nonlinearity | None = section4_h,
         disturbance: Disturbance | None = None,
-        xi0: Sequence[float] = (0.0, 0.0, 0.0),
-        xi_dot0: Sequence[float] = (0.0, 0.0, 0.0),
+        xi0: Vec3Like = (0.0, 0.0, 0.0),
+        xi_dot0: Vec3Like = (0.0, 0.0, 0.0),
         t0: float = 0.0,
         max_step: float = 1e-3,
     ) -> None:
@@ -399,8 +403,8 @@ class Plant:
 
     def reset(
         self,
-        xi0: Sequence[float] = (0.0, 0.0, 0.0),
-        xi_dot0: Sequence[float] = (0.0, 0.0, 0.0),
+        xi0: Vec3Like = (0.0, 0.0, 0.0),
+        xi_dot0: Vec3Like = (0.0, 0.0, 0.0),
         t0: float = 0.0,
     ) -> None:
         """Set the state (xi, xi_dot) and the time."""
@@ -432,7 +436,7 @@ class Plant:
         p = self.params
         return 0.5 * (p.m * (self._vx**2 + self._vy**2) + p.J * self._w**2)
 
-    def acceleration(self, u: Sequence[float]) -> Vec3:
+    def acceleration(self, u: Vec3Like) -> Vec3:
         """xi_ddot from (11) at the current state and time for input u [V]."""
         ka = self._ka
         return self._accel(
@@ -440,7 +444,7 @@ class Plant:
             ka[0] * float(u[0]), ka[1] * float(u[1]), ka[2] * float(u[2]),
         )
 
-    def advance(self, u: Sequence[float], dt: float, substeps: int | None = None) -> None:
+    def advance(self, u: Vec3Like, dt: float, substeps: int | None = None) -> None:
         """Integrate (11) over [t, t + dt] with u held constant (zero-order hold).
 
         Classical RK4 with ``n = max(substeps or 1, ceil(dt / max_step))`` equal
@@ -621,8 +625,8 @@ class SensorNoise:
 
     def __init__(
         self,
-        sigma_xi: float | Sequence[float] = 0.0,
-        sigma_xi_dot: float | Sequence[float] = 0.0,
+        sigma_xi: float | Vec3Like = 0.0,
+        sigma_xi_dot: float | Vec3Like = 0.0,
         seed: int | np.random.Generator | None = None,
         block: int = 4096,
     ) -> None:
@@ -661,8 +665,8 @@ class WheelSpeedNoise:
     def __init__(
         self,
         params: PlantParams | None = None,
-        sigma_omega: float | Sequence[float] = 0.0,
-        sigma_xi: float | Sequence[float] = 0.0,
+        sigma_omega: float | Vec3Like = 0.0,
+        sigma_xi: float | Vec3Like = 0.0,
         seed: int | np.random.Generator | None = None,
     ) -> None:
         p = params if params is not None else PlantParams()
