@@ -249,7 +249,10 @@ mod tests {
         };
         let fe = run(Realisation::ForwardEuler);
         let be = run(Realisation::Implicit);
-        assert!(fe.is_nan() || fe > 1e6, "forward Euler stayed bounded: {fe}");
+        assert!(
+            fe.is_nan() || fe > 1e6,
+            "forward Euler stayed bounded: {fe}"
+        );
         let start = est0.s_hat.norm() + est0.theta_a_hat.norm() + est0.theta_b_hat.norm();
         assert!(be.is_finite() && be < start, "{be} vs {start}");
     }

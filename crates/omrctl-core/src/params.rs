@@ -142,7 +142,10 @@ const AXES: [[&str; 3]; 3] = [
 
 /// `x > 0`, false for NaN; `+∞` passes.
 fn gt_zero<T: Real>(x: T) -> bool {
-    matches!(x.partial_cmp(&T::zero()), Some(core::cmp::Ordering::Greater))
+    matches!(
+        x.partial_cmp(&T::zero()),
+        Some(core::cmp::Ordering::Greater)
+    )
 }
 
 fn positive<T: Real>(x: T, field: &'static str) -> Result<(), ParamError> {

@@ -109,6 +109,18 @@ pub fn run_loop<T: Real, F: FuzzyBasis<T, NB>, const NB: usize>(
     rate_hz: f64,
     duration: f64,
 ) -> Run {
+    run_loop_jittered(params, rate_hz, duration, 0.0, 0)
+}
+
+/// As [`run_loop`], with each sampling interval drawn from `(1 ± jitter)/rate_hz`.
+pub fn run_loop_jittered<T: Real, F: FuzzyBasis<T, NB>, const NB: usize>(
+    params: Params<T, F, NB>,
+    rate_hz: f64,
+    duration: f64,
+    jitter: f64,
+    seed: u64,
+) -> Run {
+    let mut rng = omrctl_core::rng::SplitMix64::new(seed);
     let to = |v: &Vector3<f64>| v.map(|x| nalgebra::convert::<f64, T>(x));
     let min_rho_inf = params
         .rho_inf
@@ -134,8 +146,8 @@ pub fn run_loop<T: Real, F: FuzzyBasis<T, NB>, const NB: usize>(
         min_rho_inf,
     };
     let back = |x: T| nalgebra::try_convert::<T, f64>(x).unwrap();
-    for k in 0..n {
-        let t = k as f64 * dt;
+    let mut t = 0.0;
+    for _ in 0..n {
         let (r, rd, rdd) = circle(t);
         let inp = Input {
             t: nalgebra::convert(t),
@@ -174,7 +186,9 @@ pub fn run_loop<T: Real, F: FuzzyBasis<T, NB>, const NB: usize>(
                 Vector3::zeros()
             }
         };
-        plant.advance(&mut xi, &mut xd, &u, dt);
+        let h = dt * (1.0 + jitter * rng.uniform(-1.0, 1.0));
+        plant.advance(&mut xi, &mut xd, &u, h);
+        t += h;
         if !xi.iter().chain(xd.iter()).all(|x| x.is_finite()) {
             run.all_finite = false;
             break;

@@ -1,0 +1,69 @@
+//! Closed loop on the test-only plant of eq (11) with Section 4's h: the Case 1 and Case 2
+//! circles for 20 s at 200 Hz, 1 kHz and 10 kHz. Every sample must stay inside the funnel,
+//! every voltage within u_max, and the last 5 s below ρ_∞.
+
+mod common;
+use omrctl_core::{PaperCase, PaperParams};
+
+fn check(case: PaperCase, rate: f64) {
+    let p = PaperParams::<f64>::paper(case);
+    let u_max = p.u_max;
+    let r = common::run_loop(p, rate, 20.0);
+    let tag = format!("{case:?} at {rate} Hz: {r:?}");
+    assert!(r.all_finite && r.errors == 0, "{tag}");
+    assert!(r.max_ratio < 1.0, "left the funnel: {tag}");
+    assert_eq!(r.funnel_flags, 0, "{tag}");
+    assert!(r.max_u <= u_max * (1.0 + 1e-12), "{tag}");
+    assert!(
+        r.tail_max_e < r.min_rho_inf,
+        "tail error not below rho_inf: {tag}"
+    );
+}
+
+#[test]
+fn case1_200hz() {
+    check(PaperCase::Case1, 200.0);
+}
+#[test]
+fn case1_1khz() {
+    check(PaperCase::Case1, 1000.0);
+}
+#[test]
+fn case1_10khz() {
+    check(PaperCase::Case1, 10_000.0);
+}
+#[test]
+fn case2_200hz() {
+    check(PaperCase::Case2, 200.0);
+}
+#[test]
+fn case2_1khz() {
+    check(PaperCase::Case2, 1000.0);
+}
+#[test]
+fn case2_10khz() {
+    check(PaperCase::Case2, 10_000.0);
+}
+
+/// The paper's own sliding-mode gain (no sampled-data limit, `b_max = ∞`) is what the
+/// default deviates from: at 1 kHz it chatters against the voltage limit and leaves the
+/// funnel. If this ever passes, the deviation is no longer needed and the docs must change.
+#[test]
+fn paper_gain_without_sampled_limit_fails_at_1khz() {
+    let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
+    p.b_max = f64::INFINITY;
+    let r = common::run_loop(p, 1000.0, 20.0);
+    assert!(r.max_ratio >= 1.0 || r.funnel_flags > 0, "{r:?}");
+    assert!(r.saturated_share > 0.5, "{r:?}");
+}
+
+/// Timing jitter: the adaptation takes `dt` from consecutive step times.
+#[test]
+fn jittered_sampling_holds_the_funnel() {
+    let p = PaperParams::<f64>::paper(PaperCase::Case1);
+    let r = common::run_loop_jittered(p, 1000.0, 20.0, 0.4, 11);
+    assert!(
+        r.all_finite && r.errors == 0 && r.max_ratio < 1.0 && r.tail_max_e < 0.05,
+        "{r:?}"
+    );
+}

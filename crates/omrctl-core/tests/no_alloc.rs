@@ -1,0 +1,97 @@
+//! `Controller::new`, `step`, `snapshot`, `restore` and `reset` make no heap allocation.
+//! The dev-dependency `allocation-counter` installs a counting global allocator in the
+//! test binaries; `measure` counts what the closure allocates on this thread.
+
+use allocation_counter::measure;
+
+use nalgebra::Vector3;
+use omrctl_core::{Controller, FullGridFls, Input, PaperCase, PaperParams, Params};
+fn input(k: usize) -> Input<f64> {
+    let t = k as f64 * 1e-3;
+    Input {
+        t,
+        xi: Vector3::new(0.1 + 0.3 * t.sin(), 0.1, 0.1 * t.cos()),
+        xi_dot: Vector3::new(0.2, -0.1, 0.05),
+        xi_d: Vector3::new(0.5 * (0.4 * t).cos(), 0.5 * (0.4 * t).sin(), 0.0),
+        xi_d_dot: Vector3::new(-0.2 * (0.4 * t).sin(), 0.2 * (0.4 * t).cos(), 0.0),
+        xi_d_ddot: Vector3::new(-0.08 * (0.4 * t).cos(), -0.08 * (0.4 * t).sin(), 0.0),
+    }
+}
+
+#[test]
+fn step_does_not_allocate() {
+    let p = PaperParams::<f64>::paper(PaperCase::Case1);
+    let pf = PaperParams::<f32>::paper(PaperCase::Case2);
+    // The counter itself must work: a Vec allocates.
+    let probe = measure(|| drop(std::hint::black_box(Vec::<u8>::with_capacity(16))));
+    assert_eq!(probe.count_total, 1, "counting allocator not active");
+
+    let mut ok = 0usize;
+    let info = measure(|| {
+        let mut c = Controller::new(p).unwrap();
+        let mut cf = Controller::new(pf).unwrap();
+        for k in 0..5000 {
+            let i = input(k);
+            ok += c.step(&i).is_ok() as usize;
+            let i32 = Input {
+                t: i.t as f32,
+                xi: i.xi.cast(),
+                xi_dot: i.xi_dot.cast(),
+                xi_d: i.xi_d.cast(),
+                xi_d_dot: i.xi_d_dot.cast(),
+                xi_d_ddot: i.xi_d_ddot.cast(),
+            };
+            ok += cf.step(&i32).is_ok() as usize;
+            // A rejected step must not allocate either (error path).
+            let mut bad = i;
+            bad.xi[1] = f64::NAN;
+            assert!(c.step(&bad).is_err());
+            if k == 2500 {
+                let s = c.snapshot();
+                c.reset();
+                c.restore(s).unwrap();
+            }
+        }
+    });
+    assert_eq!(ok, 10_000);
+    assert_eq!(
+        info.count_total, 0,
+        "heap allocations in the control loop: {info:?}"
+    );
+}
+
+#[test]
+fn full_grid_step_does_not_allocate() {
+    let base = PaperParams::<f64>::paper(PaperCase::Case1);
+    let p: Params<f64, FullGridFls<f64, 5, 3>, 3375> = Params {
+        lambda_s: base.lambda_s,
+        k_s: base.k_s,
+        gamma_1: base.gamma_1,
+        gamma_2: base.gamma_2,
+        sigma_1: base.sigma_1,
+        g_o: base.g_o,
+        b_max: base.b_max,
+        w: base.w,
+        beta: base.beta,
+        rho_0: base.rho_0,
+        rho_inf: base.rho_inf,
+        alpha_0: base.alpha_0,
+        l: base.l,
+        boundary_layer: base.boundary_layer,
+        u_max: base.u_max,
+        x_max: base.x_max,
+        realisation: base.realisation,
+        fls: FullGridFls::paper(),
+        theta_a_hat_0: base.theta_a_hat_0,
+        theta_b_hat_0: nalgebra::SMatrix::zeros(),
+    };
+    // 3375 rules: the controller is ~120 KB, so keep it in a Box, off the test thread's
+    // stack; only the steps are measured.
+    let mut c = Box::new(Controller::new(p).unwrap());
+    let info = measure(|| {
+        for k in 0..200 {
+            c.step(&input(k)).unwrap();
+        }
+    });
+    assert_eq!(info.count_total, 0, "{info:?}");
+}
