@@ -1,19 +1,68 @@
-//! Prints closed-loop figures for both paper cases at several rates (exploration aid).
+//! Closed-loop figures for the discrete-time variants that `docs/derivation.md` compares:
+//! both paper cases, 20 s on the Section 4 plant, at 200 Hz, 1 kHz and 10 kHz.
+//!
+//! `cargo run --release -p omrctl-core --example explore`
 #[path = "../tests/common/mod.rs"]
 mod common;
 use omrctl_core::{PaperCase, PaperParams, Realisation};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let fe = args.iter().any(|a| a == "fe");
-    for case in [PaperCase::Case1, PaperCase::Case2] {
-        for rate in [200.0, 1000.0, 10000.0] {
-            let mut p = PaperParams::<f64>::paper(case);
-            if fe {
-                p.realisation = Realisation::ForwardEuler;
+    type Variant = (&'static str, fn(&mut PaperParams<f64>));
+    let variants: [Variant; 4] = [
+        ("default (implicit, b_max=8, u_max=12)", |_| {}),
+        ("forward Euler, b_max=8, u_max=12", |p| p.realisation = Realisation::ForwardEuler),
+        ("implicit, paper SMC gain (b_max=inf)", |p| p.b_max = f64::INFINITY),
+        ("literal (FE, b_max=inf, u_max=inf, phi=0)", |p| {
+            p.realisation = Realisation::ForwardEuler;
+            p.b_max = f64::INFINITY;
+            p.u_max = f64::INFINITY;
+            p.boundary_layer = 0.0;
+        }),
+    ];
+    println!("| variant | case | rate | max e/rho | tail max e | max u | sat share | rho>0.5 share | finite |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (name, f) in variants {
+        for case in [PaperCase::Case1, PaperCase::Case2] {
+            for rate in [200.0, 1000.0, 10000.0] {
+                let mut p = PaperParams::<f64>::paper(case);
+                f(&mut p);
+                let r = common::run_loop(p, rate, 20.0);
+                println!(
+                    "| {name} | {} | {rate} Hz | {:.3} | {:.2e} | {:.3e} | {:.3} | {:.3} | {} |",
+                    if case == PaperCase::Case1 { 1 } else { 2 },
+                    r.max_ratio,
+                    r.tail_max_e,
+                    r.max_u,
+                    r.saturated_share,
+                    r.switch_share,
+                    r.all_finite
+                );
             }
-            let r = common::run_loop(p, rate, 20.0);
-            println!("{case:?} {rate:>6} Hz: {r:?}");
+        }
+    }
+
+    println!();
+    println!("Adaptation-gain margin (gamma_1 = gamma_2 = g), default otherwise:");
+    println!();
+    println!("| g | realisation | case | rate | max e/rho | finite |");
+    println!("|---|---|---|---|---|---|");
+    for g in [1.0, 5.0, 20.0, 100.0] {
+        for re in [Realisation::Implicit, Realisation::ForwardEuler] {
+            for case in [PaperCase::Case1, PaperCase::Case2] {
+                for rate in [200.0, 1000.0] {
+                    let mut p = PaperParams::<f64>::paper(case);
+                    p.realisation = re;
+                    p.gamma_1 = g;
+                    p.gamma_2 = g;
+                    let r = common::run_loop(p, rate, 20.0);
+                    println!(
+                        "| {g} | {re:?} | {} | {rate} Hz | {:.3} | {} |",
+                        if case == PaperCase::Case1 { 1 } else { 2 },
+                        r.max_ratio,
+                        r.all_finite
+                    );
+                }
+            }
         }
     }
 }

@@ -67,3 +67,17 @@ fn jittered_sampling_holds_the_funnel() {
         "{r:?}"
     );
 }
+
+/// Why the implicit realisation is the default: with faster adaptation (γ₁ = γ₂ = 5) forward
+/// Euler of (35)/(37) diverges at 1 kHz while the implicit update holds the funnel.
+#[test]
+fn implicit_adaptation_tolerates_gains_that_break_forward_euler() {
+    let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
+    p.gamma_1 = 5.0;
+    p.gamma_2 = 5.0;
+    let implicit = common::run_loop(p, 1000.0, 20.0);
+    p.realisation = omrctl_core::Realisation::ForwardEuler;
+    let euler = common::run_loop(p, 1000.0, 20.0);
+    assert!(implicit.all_finite && implicit.max_ratio < 1.0, "{implicit:?}");
+    assert!(!euler.all_finite || euler.max_ratio >= 1.0, "{euler:?}");
+}
