@@ -1,0 +1,427 @@
+//! `ControllerBank`: N independent controllers stepped in one call, with the GIL released
+//! while they run, and `BankOutput`, the step's results as (N, 3) and (N,) arrays.
+
+use crate::controller::OUTPUT_FIELDS;
+use crate::convert::INPUT_NAMES;
+use crate::errors::StepError;
+use crate::params::PyParams;
+use crate::scalar::{AnyController, Dtype};
+use crate::snapshot::PySnapshot;
+use nalgebra::Vector3;
+use numpy::ndarray::{Array1, Array2};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2,
+    PyUntypedArray, PyUntypedArrayMethods,
+};
+use omrctl_core::{Input, Output, PaperParams};
+use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+/// A bank of N controllers of one dtype, each with its own parameters and state.
+///
+/// `ControllerBank(params, n=None, dtype="float64")`: `params` is one `Params` (then `n`
+/// is required) or a sequence of N `Params`.
+#[pyclass(module = "omrctl", name = "ControllerBank")]
+pub struct PyControllerBank {
+    rows: Vec<AnyController>,
+    params: Vec<PaperParams<f64>>,
+    dtype: Dtype,
+}
+
+/// The step's inputs of all rows, copied out of the numpy arrays so that stepping can
+/// run without the GIL.
+fn gather(
+    n: usize,
+    t: &Bound<'_, PyAny>,
+    vecs: [&Bound<'_, PyAny>; 5],
+) -> PyResult<Vec<Input<f64>>> {
+    let times = times(n, t)?;
+    let mut arrays = Vec::with_capacity(5);
+    for (which, obj) in vecs.into_iter().enumerate() {
+        let name = INPUT_NAMES[which];
+        let a = obj
+            .extract::<PyArrayLike2<'_, f64, AllowTypeChange>>()
+            .map_err(|_| shape_error(obj, name, n))?;
+        if a.shape() != [n, 3] {
+            return Err(shape_error(obj, name, n));
+        }
+        arrays.push(a);
+    }
+    let views: Vec<_> = arrays.iter().map(|a| a.as_array()).collect();
+    let row = |k: usize, i: usize| Vector3::new(views[k][[i, 0]], views[k][[i, 1]], views[k][[i, 2]]);
+    Ok((0..n)
+        .map(|i| Input {
+            t: times[i],
+            xi: row(0, i),
+            xi_dot: row(1, i),
+            xi_d: row(2, i),
+            xi_d_dot: row(3, i),
+            xi_d_ddot: row(4, i),
+        })
+        .collect())
+}
+
+fn shape_of(obj: &Bound<'_, PyAny>) -> String {
+    match obj.cast::<PyUntypedArray>() {
+        Ok(a) => format!("{:?}", a.shape()),
+        Err(_) => match numpy::get_array_module(obj.py())
+            .and_then(|np| np.getattr("shape")?.call1((obj,)))
+        {
+            Ok(s) => s.to_string(),
+            Err(_) => "not an array".into(),
+        },
+    }
+}
+
+#[cold]
+fn shape_error(obj: &Bound<'_, PyAny>, name: &str, n: usize) -> PyErr {
+    StepError::new_err(format!(
+        "input `{name}` must have shape ({n}, 3), got {}",
+        shape_of(obj)
+    ))
+}
+
+/// `t` as N times: a real scalar is used for every row.
+fn times(n: usize, t: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let is_array = t
+        .cast::<PyUntypedArray>()
+        .map(|a| a.ndim() > 0)
+        .unwrap_or(false);
+    if !is_array {
+        if let Ok(x) = t.extract::<f64>() {
+            return Ok(vec![x; n]);
+        }
+    }
+    let a = t
+        .extract::<PyArrayLike1<'_, f64, AllowTypeChange>>()
+        .map_err(|_| {
+            StepError::new_err(format!(
+                "input `t` must be a real number or have shape ({n},), got {}",
+                shape_of(t)
+            ))
+        })?;
+    if a.len() != n {
+        return Err(StepError::new_err(format!(
+            "input `t` must be a real number or have shape ({n},), got {}",
+            shape_of(t)
+        )));
+    }
+    Ok(a.as_array().to_vec())
+}
+
+/// Outputs of all rows, field by field (struct of arrays); failed rows hold NaN/false.
+/// `vecs` are u, u_a, u_s, s, eps, e, rho, s_hat, eta_hat (3 per row); `scalars` are
+/// switch, det, dt; `flags` are saturated, funnel_violated.
+struct Columns {
+    vecs: [Vec<f64>; 9],
+    scalars: [Vec<f64>; 3],
+    flags: [Vec<bool>; 2],
+    ok: Vec<bool>,
+    errors: Vec<Option<omrctl_core::StepError>>,
+}
+
+
+impl Columns {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            vecs: core::array::from_fn(|_| Vec::with_capacity(3 * n)),
+            scalars: core::array::from_fn(|_| Vec::with_capacity(n)),
+            flags: core::array::from_fn(|_| Vec::with_capacity(n)),
+            ok: Vec::with_capacity(n),
+            errors: Vec::with_capacity(n),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, r: Result<Output<f64>, omrctl_core::StepError>) {
+        match r {
+            Ok(o) => {
+                let vs = [o.u, o.u_a, o.u_s, o.s, o.eps, o.e, o.rho, o.s_hat, o.eta_hat];
+                for (col, v) in self.vecs.iter_mut().zip(vs) {
+                    col.extend_from_slice(v.as_slice());
+                }
+                for (col, x) in self.scalars.iter_mut().zip([o.switch, o.det, o.dt]) {
+                    col.push(x);
+                }
+                self.flags[0].push(o.saturated);
+                self.flags[1].push(o.funnel_violated);
+                self.ok.push(true);
+                self.errors.push(None);
+            }
+            Err(e) => {
+                for col in self.vecs.iter_mut() {
+                    col.extend_from_slice(&[f64::NAN; 3]);
+                }
+                for col in self.scalars.iter_mut() {
+                    col.push(f64::NAN);
+                }
+                self.flags[0].push(false);
+                self.flags[1].push(false);
+                self.ok.push(false);
+                self.errors.push(Some(e));
+            }
+        }
+    }
+
+    fn into_py(self, py: Python<'_>) -> PyResult<PyBankOutput> {
+        let n = self.ok.len();
+        let [u, u_a, u_s, s, eps, e, rho, s_hat, eta_hat] = self.vecs.map(|v| {
+            Array2::from_shape_vec((n, 3), v)
+                .map(|a| a.into_pyarray(py).unbind())
+                .map_err(|e| PyValueError::new_err(e.to_string()))
+        });
+        let [switch, det, dt] = self.scalars.map(|v| Array1::from(v).into_pyarray(py).unbind());
+        let [saturated, funnel_violated] =
+            self.flags.map(|v| Array1::from(v).into_pyarray(py).unbind());
+        let errors = PyList::new(py, self.errors.iter().map(|e| e.map(|e| e.to_string())))?;
+        Ok(PyBankOutput {
+            u: u?,
+            u_a: u_a?,
+            u_s: u_s?,
+            switch,
+            s: s?,
+            eps: eps?,
+            e: e?,
+            rho: rho?,
+            det,
+            s_hat: s_hat?,
+            eta_hat: eta_hat?,
+            dt,
+            saturated,
+            funnel_violated,
+            ok: Array1::from(self.ok).into_pyarray(py).unbind(),
+            error: errors.unbind(),
+        })
+    }
+}
+
+impl PyControllerBank {
+    fn index(&self, i: isize) -> PyResult<usize> {
+        let n = self.rows.len() as isize;
+        let j = if i < 0 { i + n } else { i };
+        if (0..n).contains(&j) {
+            Ok(j as usize)
+        } else {
+            Err(PyIndexError::new_err(format!(
+                "controller index {i} out of range for a bank of {n}"
+            )))
+        }
+    }
+}
+
+#[pymethods]
+impl PyControllerBank {
+    #[new]
+    #[pyo3(signature = (params, n = None, dtype = None))]
+    fn new(
+        params: &Bound<'_, PyAny>,
+        n: Option<usize>,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let dtype = match dtype {
+            Some(d) => Dtype::from_py(d)?,
+            None => Dtype::F64,
+        };
+        let list: Vec<PaperParams<f64>> = if let Ok(p) = params.cast::<PyParams>() {
+            let n = n.ok_or_else(|| {
+                PyValueError::new_err("n is required when params is a single Params")
+            })?;
+            vec![p.get().p; n]
+        } else {
+            let mut v = Vec::new();
+            for item in params.try_iter().map_err(|_| {
+                PyTypeError::new_err("params must be a Params or a sequence of Params")
+            })? {
+                let item = item?;
+                let p = item.cast::<PyParams>().map_err(|_| {
+                    PyTypeError::new_err(format!(
+                        "params[{}] must be a Params, got {}",
+                        v.len(),
+                        item.get_type().name().map(|s| s.to_string()).unwrap_or_default()
+                    ))
+                })?;
+                v.push(p.get().p);
+            }
+            if let Some(n) = n {
+                if n != v.len() {
+                    return Err(PyValueError::new_err(format!(
+                        "n = {n} but {} Params were given",
+                        v.len()
+                    )));
+                }
+            }
+            v
+        };
+        if list.is_empty() {
+            return Err(PyValueError::new_err("a bank needs at least one controller"));
+        }
+        let rows = list
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                AnyController::new(p, dtype)
+                    .map_err(|e| crate::errors::ParamError::new_err(format!("params[{i}]: {e}")))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Self {
+            rows,
+            params: list,
+            dtype,
+        })
+    }
+
+    /// Steps every controller once. `t` is a real number or shape (N,); the vectors have
+    /// shape (N, 3) (any real dtype). A row whose step is rejected keeps its state, gets
+    /// `ok[i] = False`, its message in `error[i]` and NaN outputs; the other rows are
+    /// stepped as usual. A mis-shaped input raises `StepError` and steps nothing.
+    #[pyo3(signature = (t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot))]
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        t: &Bound<'_, PyAny>,
+        xi: &Bound<'_, PyAny>,
+        xi_dot: &Bound<'_, PyAny>,
+        xi_d: &Bound<'_, PyAny>,
+        xi_d_dot: &Bound<'_, PyAny>,
+        xi_d_ddot: &Bound<'_, PyAny>,
+    ) -> PyResult<PyBankOutput> {
+        let n = self.rows.len();
+        let inputs = gather(n, t, [xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot])?;
+        let rows = &mut self.rows;
+        let cols = py.detach(move || {
+            let mut cols = Columns::with_capacity(n);
+            for (c, i) in rows.iter_mut().zip(&inputs) {
+                cols.push(c.step(i));
+            }
+            cols
+        });
+        cols.into_py(py)
+    }
+
+    /// Back to the initial state: controller `i` only, or all of them.
+    #[pyo3(signature = (i = None))]
+    fn reset(&mut self, i: Option<isize>) -> PyResult<()> {
+        match i {
+            Some(i) => {
+                let i = self.index(i)?;
+                self.rows[i].reset();
+            }
+            None => self.rows.iter_mut().for_each(AnyController::reset),
+        }
+        Ok(())
+    }
+
+    /// A copy of controller `i`'s state.
+    fn snapshot(&self, i: isize) -> PyResult<PySnapshot> {
+        Ok(PySnapshot::of(&self.rows[self.index(i)?]))
+    }
+
+    /// Restores controller `i` from `snapshot` (same rules as `Controller.restore`).
+    fn restore(&mut self, i: isize, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
+        let i = self.index(i)?;
+        snapshot.restore_into(&mut self.rows[i])
+    }
+
+    /// The parameters of every controller.
+    #[getter]
+    fn params(&self) -> Vec<PyParams> {
+        self.params.iter().map(|p| PyParams { p: *p }).collect()
+    }
+
+    /// "float64" or "float32".
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        self.dtype.name()
+    }
+
+    fn __len__(&self) -> usize {
+        self.rows.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ControllerBank(n={}, dtype='{}')",
+            self.rows.len(),
+            self.dtype.name()
+        )
+    }
+}
+
+/// One bank step's results: every `Output` field as an array with one row per
+/// controller ((N, 3) vectors, (N,) scalars and flags), plus `ok` (N,) and `error`, a
+/// list with the rejection message of each failed row (None where `ok`).
+#[pyclass(frozen, module = "omrctl", name = "BankOutput")]
+pub struct PyBankOutput {
+    /// Wheel voltages (V), (N, 3).
+    #[pyo3(get)]
+    u: Py<PyArray2<f64>>,
+    /// Adaptive share ϱ u_a, (N, 3).
+    #[pyo3(get)]
+    u_a: Py<PyArray2<f64>>,
+    /// Sliding-mode share (1 − ϱ) u_s, (N, 3).
+    #[pyo3(get)]
+    u_s: Py<PyArray2<f64>>,
+    /// Switch ϱ, (N,).
+    #[pyo3(get)]
+    switch: Py<PyArray1<f64>>,
+    /// Sliding variable s, (N, 3).
+    #[pyo3(get)]
+    s: Py<PyArray2<f64>>,
+    /// Transformed error ε, (N, 3).
+    #[pyo3(get)]
+    eps: Py<PyArray2<f64>>,
+    /// Tracking error e, (N, 3).
+    #[pyo3(get)]
+    e: Py<PyArray2<f64>>,
+    /// Performance bound ρ, (N, 3).
+    #[pyo3(get)]
+    rho: Py<PyArray2<f64>>,
+    /// det(Y_aᵀ ϑ̂_a), (N,).
+    #[pyo3(get)]
+    det: Py<PyArray1<f64>>,
+    /// SPM state ŝ, (N, 3).
+    #[pyo3(get)]
+    s_hat: Py<PyArray2<f64>>,
+    /// FLS estimate η̂, (N, 3).
+    #[pyo3(get)]
+    eta_hat: Py<PyArray2<f64>>,
+    /// Interval since each row's previous step, (N,).
+    #[pyo3(get)]
+    dt: Py<PyArray1<f64>>,
+    /// Voltage limit active, (N,) bool.
+    #[pyo3(get)]
+    saturated: Py<PyArray1<bool>>,
+    /// Outside the funnel, (N,) bool.
+    #[pyo3(get)]
+    funnel_violated: Py<PyArray1<bool>>,
+    /// Row stepped, (N,) bool.
+    #[pyo3(get)]
+    ok: Py<PyArray1<bool>>,
+    /// Rejection message per row (None where `ok`).
+    #[pyo3(get)]
+    error: Py<PyList>,
+}
+
+#[pymethods]
+impl PyBankOutput {
+    /// Every `Output` field plus `ok` and `error`, by name.
+    fn to_dict<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(slf.py());
+        for name in OUTPUT_FIELDS.iter().chain(&["ok", "error"]) {
+            d.set_item(name, slf.getattr(*name)?)?;
+        }
+        Ok(d)
+    }
+
+    fn __len__(&self, py: Python<'_>) -> usize {
+        self.error.bind(py).len()
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let errors = self.error.bind(py);
+        let failed = errors.iter().filter(|e| !e.is_none()).count();
+        format!("BankOutput(n={}, failed={failed})", errors.len())
+    }
+}

@@ -1,0 +1,53 @@
+//! Python bindings of `omrctl-core`: the extension module `omrctl._omrctl`, re-exported by
+//! the `omrctl` package (`python/omrctl/__init__.py`). Its stubs are written by hand in
+//! `python/omrctl/_omrctl.pyi`; `tests/test_stubs.py` checks them with `mypy.stubtest`.
+//!
+//! One module per concern: [`params`] (the immutable `Params`), [`controller`] (one
+//! `Controller` and its `Output`), [`snapshot`] (the picklable `Snapshot` of the runtime
+//! state), [`bank`] (`ControllerBank`, N controllers stepped in one call without the GIL),
+//! [`convert`] (numpy ↔ nalgebra, the only place that deals with row- versus column-major
+//! order) and [`errors`] (the exception types).
+//!
+//! Every controller runs on `f64` or `f32` ([`scalar::Dtype`]); the Python side always
+//! sees `float64` numbers except in a `float32` snapshot, which keeps its own bits.
+
+pub mod bank;
+pub mod controller;
+pub mod convert;
+pub mod errors;
+pub mod params;
+pub mod scalar;
+pub mod snapshot;
+
+use pyo3::prelude::*;
+
+/// Adaptive fuzzy sliding-mode control with prescribed performance for three-wheeled
+/// omnidirectional mobile robots (the compiled core of the `omrctl` package).
+#[pymodule]
+mod _omrctl {
+    use pyo3::prelude::*;
+
+    #[pymodule_export]
+    use crate::bank::{PyBankOutput, PyControllerBank};
+    #[pymodule_export]
+    use crate::controller::{PyController, PyOutput};
+    #[pymodule_export]
+    use crate::errors::{ParamError, StepError};
+    #[pymodule_export]
+    use crate::params::PyParams;
+    #[pymodule_export]
+    use crate::snapshot::PySnapshot;
+
+    /// The seed `Params.paper` uses for its random initial estimates by default.
+    #[pymodule_export]
+    const PAPER_SEED: u64 = omrctl_core::PAPER_SEED;
+
+    /// Length of the fuzzy basis `Y_b` of the paper's per-axis FLS (rows of `theta_b_hat`).
+    #[pymodule_export]
+    const NB: usize = crate::scalar::NB;
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("__version__", env!("CARGO_PKG_VERSION"))
+    }
+}

@@ -1,0 +1,326 @@
+//! `Snapshot`: a copy of a controller's runtime state (`omrctl_core::State`), picklable and
+//! convertible to and from a dict of numpy arrays. A snapshot keeps the dtype of the
+//! controller it came from, so restoring it continues bit for bit.
+
+use crate::convert::{mat_from_py, mat_to_py, vec_from_py, vec_to_py};
+use crate::scalar::{AnyController, Dtype, PaperState, Scalar, NB};
+use numpy::{PyArray1, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
+use omrctl_core::Estimates;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+/// The keys of `Snapshot.to_dict()`, in order.
+pub const SNAPSHOT_KEYS: [&str; 8] = [
+    "theta_a_hat",
+    "theta_b_hat",
+    "s_hat",
+    "u_prev",
+    "q_u_a_prev",
+    "t_prev",
+    "t_0",
+    "steps",
+];
+
+/// A state of either dtype.
+#[derive(Clone, Copy, Debug)]
+pub enum AnyState {
+    /// `f64`.
+    F64(PaperState<f64>),
+    /// `f32`.
+    F32(PaperState<f32>),
+}
+
+/// A copy of a controller's runtime state: the estimates ϑ̂_a (6×3), ϑ̂_b (45×3), the SPM
+/// state ŝ, the held voltage and its adaptive share, the time of the last and of the
+/// first step, and the step count.
+#[pyclass(frozen, module = "omrctl", name = "Snapshot")]
+#[derive(Clone, Debug)]
+pub struct PySnapshot {
+    pub(crate) s: AnyState,
+}
+
+/// Every value of the state with its name, widened to f64, in [`SNAPSHOT_KEYS`] order
+/// (matrices row by row). `steps` is left out.
+fn values<T: Scalar>(s: &PaperState<T>) -> Vec<(String, f64)> {
+    let mut out = Vec::with_capacity(6 * 3 + NB * 3 + 11);
+    let e = &s.est;
+    for i in 0..6 {
+        for j in 0..3 {
+            out.push((format!("theta_a_hat[{i}, {j}]"), e.theta_a_hat[(i, j)].widen()));
+        }
+    }
+    for i in 0..NB {
+        for j in 0..3 {
+            out.push((format!("theta_b_hat[{i}, {j}]"), e.theta_b_hat[(i, j)].widen()));
+        }
+    }
+    for (name, v) in [("s_hat", e.s_hat), ("u_prev", s.u_prev), ("q_u_a_prev", s.q_u_a_prev)] {
+        for i in 0..3 {
+            out.push((format!("{name}[{i}]"), v[i].widen()));
+        }
+    }
+    out.push(("t_prev".into(), s.t_prev.widen()));
+    out.push(("t_0".into(), s.t_0.widen()));
+    out
+}
+
+fn first_non_finite<T: Scalar>(s: &PaperState<T>) -> Option<String> {
+    values(s)
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+        .map(|(n, _)| n)
+}
+
+fn scalar_to_py<'py, T: Scalar>(py: Python<'py>, x: T) -> PyResult<Bound<'py, PyAny>> {
+    // Indexing a numpy array yields a numpy scalar of its dtype (np.float64 / np.float32).
+    PyArray1::from_slice(py, &[x]).into_any().get_item(0)
+}
+
+fn to_dict<'py, T: Scalar>(py: Python<'py>, s: &PaperState<T>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("theta_a_hat", mat_to_py(py, &s.est.theta_a_hat))?;
+    d.set_item("theta_b_hat", mat_to_py(py, &s.est.theta_b_hat))?;
+    d.set_item("s_hat", vec_to_py(py, &s.est.s_hat))?;
+    d.set_item("u_prev", vec_to_py(py, &s.u_prev))?;
+    d.set_item("q_u_a_prev", vec_to_py(py, &s.q_u_a_prev))?;
+    d.set_item("t_prev", scalar_to_py(py, s.t_prev)?)?;
+    d.set_item("t_0", scalar_to_py(py, s.t_0)?)?;
+    d.set_item("steps", s.steps)?;
+    Ok(d)
+}
+
+fn from_dict<T: Scalar>(d: &Bound<'_, PyDict>) -> PyResult<PaperState<T>> {
+    let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+        d.get_item(k)?
+            .ok_or_else(|| PyValueError::new_err(format!("snapshot is missing `{k}`")))
+    };
+    let what = |k: &str| format!("snapshot `{k}`");
+    let real = |k: &str| -> PyResult<T> {
+        get(k)?
+            .extract::<f64>()
+            .map(T::narrow)
+            .map_err(|_| PyValueError::new_err(format!("{} must be a real number", what(k))))
+    };
+    Ok(PaperState {
+        est: Estimates {
+            theta_a_hat: mat_from_py(&get("theta_a_hat")?, &what("theta_a_hat"))?,
+            theta_b_hat: mat_from_py(&get("theta_b_hat")?, &what("theta_b_hat"))?,
+            s_hat: vec_from_py(&get("s_hat")?, &what("s_hat"), false)?,
+        },
+        u_prev: vec_from_py(&get("u_prev")?, &what("u_prev"), false)?,
+        q_u_a_prev: vec_from_py(&get("q_u_a_prev")?, &what("q_u_a_prev"), false)?,
+        t_prev: real("t_prev")?,
+        t_0: real("t_0")?,
+        steps: get("steps")?.extract::<u64>().map_err(|_| {
+            PyValueError::new_err("snapshot `steps` must be a non-negative integer")
+        })?,
+    })
+}
+
+fn widen_state(s: &PaperState<f32>) -> PaperState<f64> {
+    let g = f64::from;
+    PaperState {
+        est: Estimates {
+            theta_a_hat: s.est.theta_a_hat.map(g),
+            theta_b_hat: s.est.theta_b_hat.map(g),
+            s_hat: s.est.s_hat.map(g),
+        },
+        u_prev: s.u_prev.map(g),
+        q_u_a_prev: s.q_u_a_prev.map(g),
+        t_prev: g(s.t_prev),
+        t_0: g(s.t_0),
+        steps: s.steps,
+    }
+}
+
+fn narrow_state(s: &PaperState<f64>) -> PaperState<f32> {
+    let f = |x: f64| x as f32;
+    PaperState {
+        est: Estimates {
+            theta_a_hat: s.est.theta_a_hat.map(f),
+            theta_b_hat: s.est.theta_b_hat.map(f),
+            s_hat: s.est.s_hat.map(f),
+        },
+        u_prev: s.u_prev.map(f),
+        q_u_a_prev: s.q_u_a_prev.map(f),
+        t_prev: f(s.t_prev),
+        t_0: f(s.t_0),
+        steps: s.steps,
+    }
+}
+
+impl PySnapshot {
+    /// The state of `c`.
+    pub fn of(c: &AnyController) -> Self {
+        Self {
+            s: match c {
+                AnyController::F64(c) => AnyState::F64(c.snapshot()),
+                AnyController::F32(c) => AnyState::F32(c.snapshot()),
+            },
+        }
+    }
+
+    /// The dtype.
+    pub fn dtype(&self) -> Dtype {
+        match self.s {
+            AnyState::F64(_) => Dtype::F64,
+            AnyState::F32(_) => Dtype::F32,
+        }
+    }
+
+    /// Accepted steps.
+    pub fn steps(&self) -> u64 {
+        match &self.s {
+            AnyState::F64(s) => s.steps,
+            AnyState::F32(s) => s.steps,
+        }
+    }
+
+    fn non_finite(&self) -> Option<String> {
+        match &self.s {
+            AnyState::F64(s) => first_non_finite(s),
+            AnyState::F32(s) => first_non_finite(s),
+        }
+    }
+
+    /// Restores into `c`: rejects another dtype or a non-finite value (naming it), leaving
+    /// `c` as it was.
+    pub fn restore_into(&self, c: &mut AnyController) -> PyResult<()> {
+        if self.dtype() != c.dtype() {
+            return Err(PyValueError::new_err(format!(
+                "snapshot is {} but the controller is {}; convert it with \
+                 snapshot.astype({:?}) first",
+                self.dtype().name(),
+                c.dtype().name(),
+                c.dtype().name()
+            )));
+        }
+        if let Some(field) = self.non_finite() {
+            return Err(PyValueError::new_err(format!(
+                "snapshot `{field}` is not finite"
+            )));
+        }
+        let r = match (c, &self.s) {
+            (AnyController::F64(c), AnyState::F64(s)) => c.restore(*s),
+            (AnyController::F32(c), AnyState::F32(s)) => c.restore(*s),
+            _ => unreachable!("dtypes checked above"),
+        };
+        r.map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    fn bits(&self) -> Vec<u64> {
+        let v = match &self.s {
+            AnyState::F64(s) => values(s),
+            AnyState::F32(s) => values(s),
+        };
+        v.into_iter().map(|(_, x)| x.to_bits()).collect()
+    }
+}
+
+#[pymethods]
+impl PySnapshot {
+    /// The state as a dict: `theta_a_hat` (6, 3), `theta_b_hat` (45, 3), `s_hat`,
+    /// `u_prev`, `q_u_a_prev` (3,) as new arrays of the snapshot's dtype, `t_prev` and
+    /// `t_0` as numpy scalars of that dtype, and `steps` as an int.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        match &self.s {
+            AnyState::F64(s) => to_dict(py, s),
+            AnyState::F32(s) => to_dict(py, s),
+        }
+    }
+
+    /// The inverse of `to_dict`. `dtype` defaults to that of `d["theta_a_hat"]` when it
+    /// is a float32 array, else float64. Raises `ValueError` for a missing or unknown key
+    /// or a wrong shape; non-finite values are rejected later, by `Controller.restore`.
+    #[staticmethod]
+    #[pyo3(signature = (d, dtype = None))]
+    fn from_dict(d: &Bound<'_, PyDict>, dtype: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        for k in d.keys() {
+            let k: String = k.extract()?;
+            if !SNAPSHOT_KEYS.contains(&k.as_str()) {
+                return Err(PyValueError::new_err(format!(
+                    "snapshot has an unknown key `{k}` (keys: {})",
+                    SNAPSHOT_KEYS.join(", ")
+                )));
+            }
+        }
+        let dtype = match dtype {
+            Some(d) => Dtype::from_py(d)?,
+            None => {
+                let f32_array = d
+                    .get_item("theta_a_hat")?
+                    .and_then(|a| {
+                        a.cast::<PyUntypedArray>()
+                            .ok()
+                            .map(|a| a.dtype().is_equiv_to(&numpy::dtype::<f32>(d.py())))
+                    })
+                    .unwrap_or(false);
+                if f32_array {
+                    Dtype::F32
+                } else {
+                    Dtype::F64
+                }
+            }
+        };
+        Ok(Self {
+            s: match dtype {
+                Dtype::F64 => AnyState::F64(from_dict(d)?),
+                Dtype::F32 => AnyState::F32(from_dict(d)?),
+            },
+        })
+    }
+
+    /// This snapshot in `dtype`: exact from float32 to float64, rounded the other way.
+    fn astype(&self, dtype: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let s = match (Dtype::from_py(dtype)?, &self.s) {
+            (Dtype::F64, AnyState::F32(s)) => AnyState::F64(widen_state(s)),
+            (Dtype::F32, AnyState::F64(s)) => AnyState::F32(narrow_state(s)),
+            (_, s) => *s,
+        };
+        Ok(Self { s })
+    }
+
+    /// "float64" or "float32".
+    #[getter(dtype)]
+    fn dtype_name(&self) -> &'static str {
+        self.dtype().name()
+    }
+
+    /// Accepted steps since construction or reset.
+    #[getter(steps)]
+    fn steps_py(&self) -> u64 {
+        self.steps()
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let ctor = py.get_type::<Self>().getattr("from_dict")?;
+        let d = slf.get().to_dict(py)?;
+        let dtype = slf.get().dtype().name().into_pyobject(py)?;
+        PyTuple::new(
+            py,
+            [ctor, PyTuple::new(py, [d.into_any(), dtype.into_any()])?.into_any()],
+        )
+    }
+
+    /// Bitwise equality (same dtype, same bits in every value, same step count).
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.dtype() == other.dtype() && self.steps() == other.steps() && self.bits() == other.bits()
+    }
+
+    #[classattr]
+    const __hash__: Option<Py<PyAny>> = None;
+
+    fn __repr__(&self) -> String {
+        let (t_prev, t_0) = match &self.s {
+            AnyState::F64(s) => (s.t_prev, s.t_0),
+            AnyState::F32(s) => (f64::from(s.t_prev), f64::from(s.t_0)),
+        };
+        format!(
+            "Snapshot(dtype='{}', steps={}, t_0={t_0:?}, t_prev={t_prev:?})",
+            self.dtype().name(),
+            self.steps()
+        )
+    }
+}
