@@ -1,0 +1,25 @@
+//! Runs a fixed number of steady-state `Controller::<f64>::step()` calls inside
+//! [`omrctl_benches::step_many`], for `scripts/icount-guard`, which runs this under
+//! `valgrind --tool=callgrind --toggle-collect=*step_many*` so that only the steps are
+//! counted (not the closed-loop recording that produces their inputs).
+//!
+//! Usage: `step_icount [STEPS]` (default 2000). Prints `steps=N checksum=X`.
+
+use omrctl_benches::{record, step_many};
+use omrctl_core::{Controller, PaperCase, PaperParams};
+
+fn main() {
+    let steps: usize = match std::env::args().nth(1) {
+        Some(a) => a.parse().expect("STEPS must be a positive integer"),
+        None => 2000,
+    };
+    assert!(steps > 0, "STEPS must be a positive integer");
+    let mut ctrl = Controller::new(PaperParams::<f64>::paper(PaperCase::Case1)).unwrap();
+    // 10 s of closed loop first: the funnel has settled (ρ within 1 % of ρ_∞).
+    let trace = record(&mut ctrl, 10.0, steps);
+    eprintln!("recorded stretch: {:?}", trace.stats);
+    ctrl.restore(trace.start).unwrap();
+    let sum = step_many(&mut ctrl, &trace.inputs);
+    assert!(sum.is_finite(), "a replayed step was rejected");
+    println!("steps={steps} checksum={sum:.17e}");
+}
