@@ -107,12 +107,16 @@ pub fn sampled_gain_cap<T: Real>(dt: T, b_max: T, g_inv: &Vector3<T>) -> T {
 
 /// Scales `u` uniformly so that no wheel voltage exceeds `u_max` (direction preserved).
 /// Returns the limited voltage, the scale `κ ∈ (0, 1]` and whether the limit acted.
+///
+/// `peak · (u_max/peak)` can round one ulp above `u_max`, so the scaled components are
+/// also clamped to `[−u_max, u_max]`; that changes them by at most one ulp.
 #[inline]
 pub fn saturate<T: Real>(u: &Vector3<T>, u_max: T) -> (Vector3<T>, T, bool) {
     let peak = u.amax();
     if peak > u_max {
         let kappa = u_max / peak;
-        (u * kappa, kappa, true)
+        let limited = (u * kappa).map(|x| x.clamp(-u_max, u_max));
+        (limited, kappa, true)
     } else {
         (*u, T::one(), false)
     }
@@ -186,5 +190,23 @@ mod tests {
         assert!(!on && u == Vector3::new(1.0, -2.0, 3.0));
         let (_, _, on) = saturate(&Vector3::new(1e9, 0.0, 0.0), f64::INFINITY);
         assert!(!on);
+        // The scale rounds: `peak · (u_max/peak)` lands one ulp above the limit for some
+        // inputs (found by the fuzzer). The unclamped product must hit that here, or the
+        // test proves nothing; the clamped result never may.
+        let (mut over, mut raw_over) = (0, 0);
+        let mut rng = crate::rng::SplitMix64::new(3);
+        for _ in 0..100_000 {
+            let u = Vector3::new(
+                rng.uniform(-50.0, 50.0),
+                rng.uniform(-50.0, 50.0),
+                rng.uniform(-50.0, 50.0),
+            );
+            raw_over += ((u * (12.0 / u.amax())).amax() > 12.0) as usize;
+            over += (saturate(&u, 12.0).0.amax() > 12.0) as usize;
+            let u32 = u.cast::<f32>();
+            over += (saturate(&u32, 12.0f32).0.amax() > 12.0) as usize;
+        }
+        assert!(raw_over > 0);
+        assert_eq!(over, 0);
     }
 }
