@@ -13,7 +13,7 @@ fn check(case: PaperCase, rate: f64) {
     assert!(r.all_finite && r.errors == 0, "{tag}");
     assert!(r.max_ratio < 1.0, "left the funnel: {tag}");
     assert_eq!(r.funnel_flags, 0, "{tag}");
-    assert!(r.max_u <= u_max * (1.0 + 1e-12), "{tag}");
+    assert!(r.max_u <= u_max, "{tag}");
     assert!(
         r.tail_max_e < r.min_rho_inf,
         "tail error not below rho_inf: {tag}"
@@ -78,6 +78,9 @@ fn implicit_adaptation_tolerates_gains_that_break_forward_euler() {
     let implicit = common::run_loop(p, 1000.0, 20.0);
     p.realisation = omrctl_core::Realisation::ForwardEuler;
     let euler = common::run_loop(p, 1000.0, 20.0);
-    assert!(implicit.all_finite && implicit.max_ratio < 1.0, "{implicit:?}");
+    assert!(
+        implicit.all_finite && implicit.max_ratio < 1.0,
+        "{implicit:?}"
+    );
     assert!(!euler.all_finite || euler.max_ratio >= 1.0, "{euler:?}");
 }

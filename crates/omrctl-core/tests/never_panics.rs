@@ -57,7 +57,7 @@ proptest! {
                 match c.step(i) {
                     Ok(o) => {
                         prop_assert!(all_finite(&o), "{o:?}");
-                        prop_assert!(o.u.amax() <= 12.0 * (1.0 + 1e-12));
+                        prop_assert!(o.u.amax() <= 12.0, "{:?}", o.u);
                         prop_assert!((0.0..=1.0).contains(&o.switch));
                     }
                     Err(_) => prop_assert_eq!(c.snapshot(), before),
