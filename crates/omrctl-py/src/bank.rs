@@ -5,15 +5,15 @@ use crate::controller::OUTPUT_FIELDS;
 use crate::convert::INPUT_NAMES;
 use crate::errors::StepError;
 use crate::params::PyParams;
-use crate::scalar::{AnyController, Dtype};
+use crate::scalar::{cast_params, step_as, Dtype, Scalar};
 use crate::snapshot::PySnapshot;
 use nalgebra::Vector3;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2,
-    PyUntypedArray, PyUntypedArrayMethods,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyUntypedArray,
+    PyUntypedArrayMethods,
 };
-use omrctl_core::{Input, Output, PaperParams};
+use omrctl_core::{Input, Output, PaperController, PaperParams};
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -24,9 +24,34 @@ use pyo3::types::{PyDict, PyList};
 /// is required) or a sequence of N `Params`.
 #[pyclass(module = "omrctl", name = "ControllerBank")]
 pub struct PyControllerBank {
-    rows: Vec<AnyController>,
+    rows: Rows,
     params: Vec<PaperParams<f64>>,
-    dtype: Dtype,
+}
+
+/// The controllers, one `Vec` per dtype so that a row takes only its own type's size.
+enum Rows {
+    F64(Vec<PaperController<f64>>),
+    F32(Vec<PaperController<f32>>),
+}
+
+fn build<T: Scalar>(params: &[PaperParams<f64>]) -> PyResult<Vec<PaperController<T>>> {
+    params
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            PaperController::new(cast_params::<T>(p))
+                .map_err(|e| crate::errors::ParamError::new_err(format!("params[{i}]: {e}")))
+        })
+        .collect()
+}
+
+/// Steps every row; runs without the GIL.
+fn step_rows<T: Scalar>(rows: &mut [PaperController<T>], inputs: &[Input<f64>]) -> Columns {
+    let mut cols = Columns::with_capacity(rows.len());
+    for (c, i) in rows.iter_mut().zip(inputs) {
+        cols.push(step_as(c, i));
+    }
+    cols
 }
 
 /// The step's inputs of all rows, copied out of the numpy arrays so that stepping can
@@ -49,7 +74,8 @@ fn gather(
         arrays.push(a);
     }
     let views: Vec<_> = arrays.iter().map(|a| a.as_array()).collect();
-    let row = |k: usize, i: usize| Vector3::new(views[k][[i, 0]], views[k][[i, 1]], views[k][[i, 2]]);
+    let row =
+        |k: usize, i: usize| Vector3::new(views[k][[i, 0]], views[k][[i, 1]], views[k][[i, 2]]);
     Ok((0..n)
         .map(|i| Input {
             t: times[i],
@@ -121,7 +147,6 @@ struct Columns {
     errors: Vec<Option<omrctl_core::StepError>>,
 }
 
-
 impl Columns {
     fn with_capacity(n: usize) -> Self {
         Self {
@@ -137,7 +162,9 @@ impl Columns {
     fn push(&mut self, r: Result<Output<f64>, omrctl_core::StepError>) {
         match r {
             Ok(o) => {
-                let vs = [o.u, o.u_a, o.u_s, o.s, o.eps, o.e, o.rho, o.s_hat, o.eta_hat];
+                let vs = [
+                    o.u, o.u_a, o.u_s, o.s, o.eps, o.e, o.rho, o.s_hat, o.eta_hat,
+                ];
                 for (col, v) in self.vecs.iter_mut().zip(vs) {
                     col.extend_from_slice(v.as_slice());
                 }
@@ -171,9 +198,12 @@ impl Columns {
                 .map(|a| a.into_pyarray(py).unbind())
                 .map_err(|e| PyValueError::new_err(e.to_string()))
         });
-        let [switch, det, dt] = self.scalars.map(|v| Array1::from(v).into_pyarray(py).unbind());
-        let [saturated, funnel_violated] =
-            self.flags.map(|v| Array1::from(v).into_pyarray(py).unbind());
+        let [switch, det, dt] = self
+            .scalars
+            .map(|v| Array1::from(v).into_pyarray(py).unbind());
+        let [saturated, funnel_violated] = self
+            .flags
+            .map(|v| Array1::from(v).into_pyarray(py).unbind());
         let errors = PyList::new(py, self.errors.iter().map(|e| e.map(|e| e.to_string())))?;
         Ok(PyBankOutput {
             u: u?,
@@ -197,8 +227,12 @@ impl Columns {
 }
 
 impl PyControllerBank {
+    fn len(&self) -> usize {
+        self.params.len()
+    }
+
     fn index(&self, i: isize) -> PyResult<usize> {
-        let n = self.rows.len() as isize;
+        let n = self.len() as isize;
         let j = if i < 0 { i + n } else { i };
         if (0..n).contains(&j) {
             Ok(j as usize)
@@ -238,7 +272,10 @@ impl PyControllerBank {
                     PyTypeError::new_err(format!(
                         "params[{}] must be a Params, got {}",
                         v.len(),
-                        item.get_type().name().map(|s| s.to_string()).unwrap_or_default()
+                        item.get_type()
+                            .name()
+                            .map(|s| s.to_string())
+                            .unwrap_or_default()
                     ))
                 })?;
                 v.push(p.get().p);
@@ -254,21 +291,15 @@ impl PyControllerBank {
             v
         };
         if list.is_empty() {
-            return Err(PyValueError::new_err("a bank needs at least one controller"));
+            return Err(PyValueError::new_err(
+                "a bank needs at least one controller",
+            ));
         }
-        let rows = list
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                AnyController::new(p, dtype)
-                    .map_err(|e| crate::errors::ParamError::new_err(format!("params[{i}]: {e}")))
-            })
-            .collect::<PyResult<Vec<_>>>()?;
-        Ok(Self {
-            rows,
-            params: list,
-            dtype,
-        })
+        let rows = match dtype {
+            Dtype::F64 => Rows::F64(build(&list)?),
+            Dtype::F32 => Rows::F32(build(&list)?),
+        };
+        Ok(Self { rows, params: list })
     }
 
     /// Steps every controller once. `t` is a real number or shape (N,); the vectors have
@@ -287,15 +318,11 @@ impl PyControllerBank {
         xi_d_dot: &Bound<'_, PyAny>,
         xi_d_ddot: &Bound<'_, PyAny>,
     ) -> PyResult<PyBankOutput> {
-        let n = self.rows.len();
-        let inputs = gather(n, t, [xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot])?;
+        let inputs = gather(self.len(), t, [xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot])?;
         let rows = &mut self.rows;
-        let cols = py.detach(move || {
-            let mut cols = Columns::with_capacity(n);
-            for (c, i) in rows.iter_mut().zip(&inputs) {
-                cols.push(c.step(i));
-            }
-            cols
+        let cols = py.detach(move || match rows {
+            Rows::F64(r) => step_rows(r, &inputs),
+            Rows::F32(r) => step_rows(r, &inputs),
         });
         cols.into_py(py)
     }
@@ -303,25 +330,36 @@ impl PyControllerBank {
     /// Back to the initial state: controller `i` only, or all of them.
     #[pyo3(signature = (i = None))]
     fn reset(&mut self, i: Option<isize>) -> PyResult<()> {
-        match i {
+        let range = match i {
             Some(i) => {
                 let i = self.index(i)?;
-                self.rows[i].reset();
+                i..i + 1
             }
-            None => self.rows.iter_mut().for_each(AnyController::reset),
+            None => 0..self.len(),
+        };
+        match &mut self.rows {
+            Rows::F64(r) => r[range].iter_mut().for_each(PaperController::reset),
+            Rows::F32(r) => r[range].iter_mut().for_each(PaperController::reset),
         }
         Ok(())
     }
 
     /// A copy of controller `i`'s state.
     fn snapshot(&self, i: isize) -> PyResult<PySnapshot> {
-        Ok(PySnapshot::of(&self.rows[self.index(i)?]))
+        let i = self.index(i)?;
+        Ok(match &self.rows {
+            Rows::F64(r) => PySnapshot::of(&r[i]),
+            Rows::F32(r) => PySnapshot::of(&r[i]),
+        })
     }
 
     /// Restores controller `i` from `snapshot` (same rules as `Controller.restore`).
     fn restore(&mut self, i: isize, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
         let i = self.index(i)?;
-        snapshot.restore_into(&mut self.rows[i])
+        match &mut self.rows {
+            Rows::F64(r) => snapshot.restore_into(&mut r[i]),
+            Rows::F32(r) => snapshot.restore_into(&mut r[i]),
+        }
     }
 
     /// The parameters of every controller.
@@ -333,19 +371,18 @@ impl PyControllerBank {
     /// "float64" or "float32".
     #[getter]
     fn dtype(&self) -> &'static str {
-        self.dtype.name()
+        match self.rows {
+            Rows::F64(_) => f64::DTYPE.name(),
+            Rows::F32(_) => f32::DTYPE.name(),
+        }
     }
 
     fn __len__(&self) -> usize {
-        self.rows.len()
+        self.len()
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "ControllerBank(n={}, dtype='{}')",
-            self.rows.len(),
-            self.dtype.name()
-        )
+        format!("ControllerBank(n={}, dtype='{}')", self.len(), self.dtype())
     }
 }
 

@@ -78,14 +78,14 @@ impl PyController {
 
     /// A copy of the runtime state.
     fn snapshot(&self) -> PySnapshot {
-        PySnapshot::of(&self.core)
+        self.core.snapshot()
     }
 
     /// Replaces the state by `snapshot`. Raises `ValueError` for a non-finite snapshot or
     /// one of the other dtype (convert it explicitly with `snapshot.astype(...)`); the
     /// state is then unchanged.
     fn restore(&mut self, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
-        snapshot.restore_into(&mut self.core)
+        self.core.restore(&snapshot)
     }
 
     /// The parameters (as given, in float64).
@@ -101,7 +101,7 @@ impl PyController {
     }
 
     fn __repr__(&self) -> String {
-        let snap = PySnapshot::of(&self.core);
+        let snap = self.core.snapshot();
         format!(
             "Controller(dtype='{}', steps={})",
             self.core.dtype().name(),
@@ -118,7 +118,7 @@ impl PyController {
     }
 
     fn __setstate__(&mut self, state: PyRef<'_, PySnapshot>) -> PyResult<()> {
-        state.restore_into(&mut self.core)
+        self.core.restore(&state)
     }
 }
 

@@ -87,7 +87,9 @@ impl PyParams {
             "boundary_layer" => p.boundary_layer.into_pyobject(py)?.into_any(),
             "u_max" => p.u_max.into_pyobject(py)?.into_any(),
             "x_max" => p.x_max.into_pyobject(py)?.into_any(),
-            "realisation" => realisation_name(p.realisation).into_pyobject(py)?.into_any(),
+            "realisation" => realisation_name(p.realisation)
+                .into_pyobject(py)?
+                .into_any(),
             "fls_position_centres" => any(PyArray1::from_slice(py, &p.fls.position.centres)),
             "fls_position_widths" => any(PyArray1::from_slice(py, &p.fls.position.widths)),
             "fls_velocity_centres" => any(PyArray1::from_slice(py, &p.fls.velocity.centres)),
@@ -102,7 +104,10 @@ impl PyParams {
         let what = format!("Params field `{name}`");
         let scalar = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
             v.extract::<f64>().map_err(|_| {
-                PyTypeError::new_err(format!("{what} must be a real number, got {}", type_name(v)))
+                PyTypeError::new_err(format!(
+                    "{what} must be a real number, got {}",
+                    type_name(v)
+                ))
             })
         };
         let arr = |v: &Bound<'_, PyAny>, broadcast| vec_from_py::<f64, 3>(v, &what, broadcast);
@@ -273,7 +278,11 @@ impl PyParams {
         for (n, v) in scalars {
             s += &format!("{n}={v:?}, ");
         }
-        for (n, v) in [("rho_0", p.rho_0), ("rho_inf", p.rho_inf), ("alpha_0", p.alpha_0)] {
+        for (n, v) in [
+            ("rho_0", p.rho_0),
+            ("rho_inf", p.rho_inf),
+            ("alpha_0", p.alpha_0),
+        ] {
             s += &format!("{n}={}, ", fmt_floats(v.as_slice()));
         }
         for (n, v) in [
@@ -415,4 +424,3 @@ impl PyParams {
         mat_to_py::<f64, { crate::scalar::NB }, 3>(py, &self.p.theta_b_hat_0)
     }
 }
-

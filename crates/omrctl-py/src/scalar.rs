@@ -1,5 +1,6 @@
 //! The two scalar types a controller can run on, and the Python names for them.
 
+use crate::snapshot::{AnyState, PySnapshot};
 use omrctl_core::{Input, Output, PaperController, PaperParams, Real, State};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -61,15 +62,17 @@ fn bad_dtype(obj: &Bound<'_, PyAny>) -> PyErr {
 }
 
 /// A scalar the bindings run the core on, with lossless widening to `f64` for Python.
-pub trait Scalar:
-    Real + numpy::Element + Send + Sync + for<'a, 'py> FromPyObject<'a, 'py>
-{
+pub trait Scalar: Real + numpy::Element + Send + Sync + for<'a, 'py> FromPyObject<'a, 'py> {
     /// The matching [`Dtype`].
     const DTYPE: Dtype;
     /// Rounds an `f64` to `Self` (exact for `f64`, round-to-nearest for `f32`).
     fn narrow(x: f64) -> Self;
     /// Widens to `f64` (always exact).
     fn widen(self) -> f64;
+    /// A state of this dtype as an [`AnyState`].
+    fn wrap_state(s: PaperState<Self>) -> AnyState;
+    /// The state if `s` is of this dtype.
+    fn unwrap_state(s: &AnyState) -> Option<&PaperState<Self>>;
 }
 
 impl Scalar for f64 {
@@ -82,6 +85,15 @@ impl Scalar for f64 {
     fn widen(self) -> f64 {
         self
     }
+    fn wrap_state(s: PaperState<Self>) -> AnyState {
+        AnyState::F64(s)
+    }
+    fn unwrap_state(s: &AnyState) -> Option<&PaperState<Self>> {
+        match s {
+            AnyState::F64(s) => Some(s),
+            AnyState::F32(_) => None,
+        }
+    }
 }
 
 impl Scalar for f32 {
@@ -93,6 +105,15 @@ impl Scalar for f32 {
     #[inline(always)]
     fn widen(self) -> f64 {
         f64::from(self)
+    }
+    fn wrap_state(s: PaperState<Self>) -> AnyState {
+        AnyState::F32(s)
+    }
+    fn unwrap_state(s: &AnyState) -> Option<&PaperState<Self>> {
+        match s {
+            AnyState::F32(s) => Some(s),
+            AnyState::F64(_) => None,
+        }
     }
 }
 
@@ -167,8 +188,10 @@ pub fn step_as<T: Scalar>(
     })
 }
 
-/// A controller of either dtype.
+/// A controller of either dtype (one `Controller`; a bank keeps one `Vec` per dtype
+/// instead, so that float32 rows take half the memory).
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per Python object: the padding is immaterial
 pub enum AnyController {
     /// On `f64`.
     F64(PaperController<f64>),
@@ -207,6 +230,22 @@ impl AnyController {
         match self {
             AnyController::F64(c) => c.reset(),
             AnyController::F32(c) => c.reset(),
+        }
+    }
+
+    /// A copy of the state.
+    pub fn snapshot(&self) -> PySnapshot {
+        match self {
+            AnyController::F64(c) => PySnapshot::of(c),
+            AnyController::F32(c) => PySnapshot::of(c),
+        }
+    }
+
+    /// Restores `snap` (see [`PySnapshot::restore_into`]).
+    pub fn restore(&mut self, snap: &PySnapshot) -> PyResult<()> {
+        match self {
+            AnyController::F64(c) => snap.restore_into(c),
+            AnyController::F32(c) => snap.restore_into(c),
         }
     }
 }

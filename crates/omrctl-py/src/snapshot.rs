@@ -3,9 +3,9 @@
 //! controller it came from, so restoring it continues bit for bit.
 
 use crate::convert::{mat_from_py, mat_to_py, vec_from_py, vec_to_py};
-use crate::scalar::{AnyController, Dtype, PaperState, Scalar, NB};
+use crate::scalar::{Dtype, PaperState, Scalar, NB};
 use numpy::{PyArray1, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
-use omrctl_core::Estimates;
+use omrctl_core::{Estimates, PaperController};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -24,6 +24,7 @@ pub const SNAPSHOT_KEYS: [&str; 8] = [
 
 /// A state of either dtype.
 #[derive(Clone, Copy, Debug)]
+#[allow(clippy::large_enum_variant)] // one per Python object: the padding is immaterial
 pub enum AnyState {
     /// `f64`.
     F64(PaperState<f64>),
@@ -47,15 +48,25 @@ fn values<T: Scalar>(s: &PaperState<T>) -> Vec<(String, f64)> {
     let e = &s.est;
     for i in 0..6 {
         for j in 0..3 {
-            out.push((format!("theta_a_hat[{i}, {j}]"), e.theta_a_hat[(i, j)].widen()));
+            out.push((
+                format!("theta_a_hat[{i}, {j}]"),
+                e.theta_a_hat[(i, j)].widen(),
+            ));
         }
     }
     for i in 0..NB {
         for j in 0..3 {
-            out.push((format!("theta_b_hat[{i}, {j}]"), e.theta_b_hat[(i, j)].widen()));
+            out.push((
+                format!("theta_b_hat[{i}, {j}]"),
+                e.theta_b_hat[(i, j)].widen(),
+            ));
         }
     }
-    for (name, v) in [("s_hat", e.s_hat), ("u_prev", s.u_prev), ("q_u_a_prev", s.q_u_a_prev)] {
+    for (name, v) in [
+        ("s_hat", e.s_hat),
+        ("u_prev", s.u_prev),
+        ("q_u_a_prev", s.q_u_a_prev),
+    ] {
         for i in 0..3 {
             out.push((format!("{name}[{i}]"), v[i].widen()));
         }
@@ -152,12 +163,9 @@ fn narrow_state(s: &PaperState<f64>) -> PaperState<f32> {
 
 impl PySnapshot {
     /// The state of `c`.
-    pub fn of(c: &AnyController) -> Self {
+    pub fn of<T: Scalar>(c: &PaperController<T>) -> Self {
         Self {
-            s: match c {
-                AnyController::F64(c) => AnyState::F64(c.snapshot()),
-                AnyController::F32(c) => AnyState::F32(c.snapshot()),
-            },
+            s: T::wrap_state(c.snapshot()),
         }
     }
 
@@ -186,27 +194,23 @@ impl PySnapshot {
 
     /// Restores into `c`: rejects another dtype or a non-finite value (naming it), leaving
     /// `c` as it was.
-    pub fn restore_into(&self, c: &mut AnyController) -> PyResult<()> {
-        if self.dtype() != c.dtype() {
+    pub fn restore_into<T: Scalar>(&self, c: &mut PaperController<T>) -> PyResult<()> {
+        let Some(state) = T::unwrap_state(&self.s) else {
             return Err(PyValueError::new_err(format!(
                 "snapshot is {} but the controller is {}; convert it with \
                  snapshot.astype({:?}) first",
                 self.dtype().name(),
-                c.dtype().name(),
-                c.dtype().name()
+                T::DTYPE.name(),
+                T::DTYPE.name()
             )));
-        }
+        };
         if let Some(field) = self.non_finite() {
             return Err(PyValueError::new_err(format!(
                 "snapshot `{field}` is not finite"
             )));
         }
-        let r = match (c, &self.s) {
-            (AnyController::F64(c), AnyState::F64(s)) => c.restore(*s),
-            (AnyController::F32(c), AnyState::F32(s)) => c.restore(*s),
-            _ => unreachable!("dtypes checked above"),
-        };
-        r.map_err(|e| PyValueError::new_err(e.to_string()))
+        c.restore(*state)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     fn bits(&self) -> Vec<u64> {
@@ -300,13 +304,18 @@ impl PySnapshot {
         let dtype = slf.get().dtype().name().into_pyobject(py)?;
         PyTuple::new(
             py,
-            [ctor, PyTuple::new(py, [d.into_any(), dtype.into_any()])?.into_any()],
+            [
+                ctor,
+                PyTuple::new(py, [d.into_any(), dtype.into_any()])?.into_any(),
+            ],
         )
     }
 
     /// Bitwise equality (same dtype, same bits in every value, same step count).
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.dtype() == other.dtype() && self.steps() == other.steps() && self.bits() == other.bits()
+        self.dtype() == other.dtype()
+            && self.steps() == other.steps()
+            && self.bits() == other.bits()
     }
 
     #[classattr]
