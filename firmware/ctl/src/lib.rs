@@ -148,3 +148,55 @@ pub fn header(n: u32, case: PaperCase) -> [u8; HEADER_BYTES] {
     h[12..16].copy_from_slice(&c.to_le_bytes());
     h
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_round_trips_bit_for_bit() {
+        let rec = Record {
+            input: Input {
+                t: 0.005,
+                xi: Vector3::new(0.1, -0.0, f32::MIN_POSITIVE / 2.0),
+                xi_dot: Vector3::new(1.0, 2.0, 3.0),
+                xi_d: Vector3::new(0.5, 0.0, 0.0),
+                xi_d_dot: Vector3::new(0.0, 0.2, 0.0),
+                xi_d_ddot: Vector3::new(-0.08, 0.0, 0.0),
+            },
+            u: Vector3::new(12.0, -11.5, 1e-30),
+        };
+        let mut bytes = [0u8; HEADER_BYTES + 2 * RECORD_BYTES];
+        bytes[..HEADER_BYTES].copy_from_slice(&header(2, PaperCase::Case2));
+        let mut r = [0u8; RECORD_BYTES];
+        rec.write_le(&mut r);
+        bytes[HEADER_BYTES..HEADER_BYTES + RECORD_BYTES].copy_from_slice(&r);
+        bytes[HEADER_BYTES + RECORD_BYTES..].copy_from_slice(&r);
+        let tr = Trace::parse(&bytes).unwrap();
+        assert_eq!(tr.case, PaperCase::Case2);
+        assert_eq!(tr.len(), 2);
+        for got in tr.records() {
+            assert_eq!(got.to_floats().map(f32::to_bits), rec.to_floats().map(f32::to_bits));
+        }
+        assert_eq!(Trace::parse(&bytes[..bytes.len() - 1]).err(), Some(TraceError::Length));
+        let mut bad = bytes;
+        bad[0] = b'X';
+        assert_eq!(Trace::parse(&bad).err(), Some(TraceError::Magic));
+    }
+
+    #[test]
+    fn paper_controller_steps_on_the_host() {
+        let mut c = controller(PaperCase::Case1).unwrap();
+        let out = c
+            .step(&Input {
+                t: 0.0,
+                xi: Vector3::new(0.1, 0.1, 0.1),
+                xi_dot: Vector3::zeros(),
+                xi_d: Vector3::new(0.5, 0.0, 0.0),
+                xi_d_dot: Vector3::new(0.0, 0.2, 0.0),
+                xi_d_ddot: Vector3::new(-0.08, 0.0, 0.0),
+            })
+            .unwrap();
+        assert!(out.u.iter().all(|u| u.is_finite() && u.abs() <= 12.0));
+    }
+}
