@@ -10,8 +10,12 @@ fn main() {
     type Variant = (&'static str, fn(&mut PaperParams<f64>));
     let variants: [Variant; 4] = [
         ("default (implicit, b_max=8, u_max=12)", |_| {}),
-        ("forward Euler, b_max=8, u_max=12", |p| p.realisation = Realisation::ForwardEuler),
-        ("implicit, paper SMC gain (b_max=inf)", |p| p.b_max = f64::INFINITY),
+        ("forward Euler, b_max=8, u_max=12", |p| {
+            p.realisation = Realisation::ForwardEuler
+        }),
+        ("implicit, paper SMC gain (b_max=inf)", |p| {
+            p.b_max = f64::INFINITY
+        }),
         ("literal (FE, b_max=inf, u_max=inf, phi=0)", |p| {
             p.realisation = Realisation::ForwardEuler;
             p.b_max = f64::INFINITY;
