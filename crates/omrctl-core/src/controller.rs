@@ -211,7 +211,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let bound = funnel.at(input.t - t_0);
         let e = input.xi - input.xi_d;
         let e_dot = input.xi_dot - input.xi_d_dot;
-        let tr = funnel::transform(&bound, &e, &e_dot, &input.xi_d_ddot, p.lambda_s, p.x_max);
+        let tr = if p.prescribed_performance {
+            funnel::transform(&bound, &e, &e_dot, &input.xi_d_ddot, p.lambda_s, p.x_max)
+        } else {
+            funnel::transform_plain(&bound, &e, &e_dot, &input.xi_d_ddot, p.lambda_s)
+        };
         let g_inv = tr.big_g.map(|g| T::one() / g);
 
         // Regressors: Y_aᵀ(θ) (23) and the fuzzy basis Y_b (25).
@@ -250,7 +254,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
         let b_hat = y_a_t * est.theta_a_hat;
         let det = b_hat.determinant();
-        let (q, q_over_det) = law::switch(det, p.w);
+        let (q, q_over_det) = if p.smooth_switch {
+            law::switch(det, p.w)
+        } else {
+            (T::one(), T::one() / det)
+        };
         let eta_hat = est.theta_b_hat.tr_mul(&y_b);
         let eta_psi = eta_hat + tr.psi;
         let v = tr.big_g.component_mul(&tr.s) * p.k_s + eta_psi;

@@ -129,6 +129,32 @@ pub fn transform<T: Real>(
     out
 }
 
+/// The ablation without prescribed performance: a plain sliding surface on the error,
+/// `s = ė + λ_s e`, so `ṡ = ξ̈ + ψ` with `G = I` and `ψ = −ξ̈_d + λ_s ė`.
+///
+/// The fields keep their meaning with `ε = x = e` and `ε̇ = ẋ = ė`. `violated` still
+/// reports `|e_i| ≥ ρ_i`, though nothing here enforces the bound.
+#[inline]
+pub fn transform_plain<T: Real>(
+    bound: &Bound<T>,
+    e: &Vector3<T>,
+    e_dot: &Vector3<T>,
+    xi_d_ddot: &Vector3<T>,
+    lambda_s: T,
+) -> Transformed<T> {
+    let violated = (0..3).any(|i| e[i].abs() >= bound.rho[i]);
+    Transformed {
+        x: *e,
+        x_dot: *e_dot,
+        eps: *e,
+        eps_dot: *e_dot,
+        s: e_dot + e * lambda_s,
+        big_g: Vector3::repeat(T::one()),
+        psi: e_dot * lambda_s - xi_d_ddot,
+        violated,
+    }
+}
+
 /// ψ exactly as printed in eq (23) of the paper, kept only so that the test suite can show
 /// that it fails the s-dynamics identity (ERRATA item 3). Not used by the controller.
 #[doc(hidden)]

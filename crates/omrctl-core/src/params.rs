@@ -72,6 +72,14 @@ pub struct Params<T, F, const NB: usize> {
     pub x_max: T,
     /// Discrete-time realisation of (35) and (37). Default [`Realisation::Implicit`].
     pub realisation: Realisation,
+    /// `true` (default): the error transformation (16)–(20) enforces the funnel (14).
+    /// `false`: the ablation with a plain sliding surface `s = ė + λ_s e` (`G = I`),
+    /// for comparisons only.
+    pub prescribed_performance: bool,
+    /// `true` (default): the smooth switch (30)–(32) blends in the sliding-mode term.
+    /// `false`: the ablation `u = u_a` alone (ϱ ≡ 1), which divides by det(Y_aᵀϑ̂_a) and
+    /// returns [`crate::StepError::Overflow`] at the singularity; for comparisons only.
+    pub smooth_switch: bool,
     /// The fuzzy basis `Y_b`.
     pub fls: F,
     /// ϑ̂_a(0), 6×3. Paper: "randomly generated within [0, 0.2]".
@@ -110,6 +118,8 @@ impl<T: Real> PaperParams<T> {
             u_max: c(12.0),
             x_max: c(0.999),
             realisation: Realisation::Implicit,
+            prescribed_performance: true,
+            smooth_switch: true,
             fls: PerAxisFls::paper(),
             theta_a_hat_0: SMatrix::zeros(),
             theta_b_hat_0: SMatrix::zeros(),
@@ -119,6 +129,39 @@ impl<T: Real> PaperParams<T> {
 }
 
 impl<T: Real, F, const NB: usize> Params<T, F, NB> {
+    /// The same gains with another fuzzy basis `fls` of length `NB2` and its initial
+    /// weights, e.g. `FullGridFls::paper()` with `NB2 = 3375`.
+    pub fn with_fls<G, const NB2: usize>(
+        self,
+        fls: G,
+        theta_b_hat_0: SMatrix<T, NB2, 3>,
+    ) -> Params<T, G, NB2> {
+        Params {
+            lambda_s: self.lambda_s,
+            k_s: self.k_s,
+            gamma_1: self.gamma_1,
+            gamma_2: self.gamma_2,
+            sigma_1: self.sigma_1,
+            g_o: self.g_o,
+            b_max: self.b_max,
+            w: self.w,
+            beta: self.beta,
+            rho_0: self.rho_0,
+            rho_inf: self.rho_inf,
+            alpha_0: self.alpha_0,
+            l: self.l,
+            boundary_layer: self.boundary_layer,
+            u_max: self.u_max,
+            x_max: self.x_max,
+            realisation: self.realisation,
+            prescribed_performance: self.prescribed_performance,
+            smooth_switch: self.smooth_switch,
+            fls,
+            theta_a_hat_0: self.theta_a_hat_0,
+            theta_b_hat_0,
+        }
+    }
+
     /// Replaces ϑ̂_a(0) and ϑ̂_b(0) by independent draws from `U[lo, hi)` (SplitMix64 with
     /// `seed`; ϑ̂_a first, then ϑ̂_b, each in column-major order).
     pub fn with_random_estimates(mut self, seed: u64, lo: f64, hi: f64) -> Self {

@@ -84,3 +84,22 @@ fn implicit_adaptation_tolerates_gains_that_break_forward_euler() {
     );
     assert!(!euler.all_finite || euler.max_ratio >= 1.0, "{euler:?}");
 }
+
+/// The ablations run through the same step: without prescribed performance the loop still
+/// runs (nothing enforces the funnel); without the switch, u_a alone divides by a
+/// determinant that starts near zero, and the loop leaves the funnel.
+#[test]
+fn ablations_are_selectable() {
+    let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
+    p.prescribed_performance = false;
+    let plain = common::run_loop(p, 1000.0, 20.0);
+    assert!(plain.all_finite && plain.errors == 0, "{plain:?}");
+    let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
+    p.smooth_switch = false;
+    let no_switch = common::run_loop(p, 1000.0, 20.0);
+    // Measured: max |e|/ρ ≈ 656, the estimate's determinant crosses zero.
+    assert!(
+        no_switch.max_ratio > 1.0,
+        "u_a alone held the funnel: {no_switch:?}"
+    );
+}

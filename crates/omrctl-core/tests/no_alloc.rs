@@ -63,28 +63,8 @@ fn step_does_not_allocate() {
 #[test]
 fn full_grid_step_does_not_allocate() {
     let base = PaperParams::<f64>::paper(PaperCase::Case1);
-    let p: Params<f64, FullGridFls<f64, 5, 3>, 3375> = Params {
-        lambda_s: base.lambda_s,
-        k_s: base.k_s,
-        gamma_1: base.gamma_1,
-        gamma_2: base.gamma_2,
-        sigma_1: base.sigma_1,
-        g_o: base.g_o,
-        b_max: base.b_max,
-        w: base.w,
-        beta: base.beta,
-        rho_0: base.rho_0,
-        rho_inf: base.rho_inf,
-        alpha_0: base.alpha_0,
-        l: base.l,
-        boundary_layer: base.boundary_layer,
-        u_max: base.u_max,
-        x_max: base.x_max,
-        realisation: base.realisation,
-        fls: FullGridFls::paper(),
-        theta_a_hat_0: base.theta_a_hat_0,
-        theta_b_hat_0: nalgebra::SMatrix::zeros(),
-    };
+    let p: Params<f64, FullGridFls<f64, 5, 3>, 3375> =
+        base.with_fls(FullGridFls::paper(), nalgebra::SMatrix::zeros());
     // 3375 rules: the controller is ~120 KB, so keep it in a Box, off the test thread's
     // stack; only the steps are measured.
     let mut c = Box::new(Controller::new(p).unwrap());
