@@ -306,6 +306,8 @@ impl PyControllerBank {
     /// shape (N, 3) (any real dtype). A row whose step is rejected keeps its state, gets
     /// `ok[i] = False`, its message in `error[i]` and NaN outputs; the other rows are
     /// stepped as usual. A mis-shaped input raises `StepError` and steps nothing.
+    /// The GIL is released while the rows step, so other Python threads run meanwhile
+    /// (a second call on the same bank from another thread raises `RuntimeError`).
     #[pyo3(signature = (t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot))]
     #[allow(clippy::too_many_arguments)]
     fn step(
