@@ -104,6 +104,7 @@ def test_paper_case_1_values() -> None:
     np.testing.assert_array_equal(p.rho_inf, [0.05] * 3)
     np.testing.assert_array_equal(p.alpha_0, [0.5] * 3)
     assert p.realisation == "implicit"
+    assert p.prescribed_performance is True and p.smooth_switch is True
     np.testing.assert_array_equal(p.fls_position_centres, [-0.6, -0.3, 0.0, 0.3, 0.6])
     np.testing.assert_array_equal(p.fls_position_widths, [0.45] * 5)
     np.testing.assert_array_equal(p.fls_velocity_centres, [-0.5, 0.0, 0.5])
@@ -163,6 +164,11 @@ def test_replace_copies_broadcasts_and_checks_shapes() -> None:
         p.replace(k_x=1.0)
     with pytest.raises(TypeError, match="k_s"):
         p.replace(k_s="big")
+    with pytest.raises(TypeError, match="smooth_switch"):
+        p.replace(smooth_switch=1)
+    ablation = p.replace(prescribed_performance=False, smooth_switch=False)
+    assert ablation.prescribed_performance is False and ablation.smooth_switch is False
+    assert "smooth_switch=False" in repr(ablation)
 
 
 def test_params_dict_and_pickle_round_trip() -> None:
@@ -171,8 +177,9 @@ def test_params_dict_and_pickle_round_trip() -> None:
     assert list(d) == [
         "lambda_s", "k_s", "gamma_1", "gamma_2", "sigma_1", "g_o", "b_max", "w", "beta",
         "rho_0", "rho_inf", "alpha_0", "l", "boundary_layer", "u_max", "x_max",
-        "realisation", "fls_position_centres", "fls_position_widths",
-        "fls_velocity_centres", "fls_velocity_widths", "theta_a_hat_0", "theta_b_hat_0",
+        "realisation", "prescribed_performance", "smooth_switch", "fls_position_centres",
+        "fls_position_widths", "fls_velocity_centres", "fls_velocity_widths", "theta_a_hat_0",
+        "theta_b_hat_0",
     ]
     assert omrctl.Params.from_dict(d) == p
     assert pickle.loads(pickle.dumps(p)) == p
@@ -211,6 +218,16 @@ def test_bad_params_raise_value_error_naming_the_field(changes: dict[str, Any], 
     assert isinstance(info.value, omrctl.ParamError)
     with pytest.raises(omrctl.ParamError, match=re.escape(f"`{field}`")):
         p.validate()
+
+
+def test_ablation_switches_reach_the_core() -> None:
+    p = omrctl.Params.paper(1)
+    assert run(omrctl.Controller(p), 3)[-1].switch < 1.0
+    assert run(omrctl.Controller(p.replace(smooth_switch=False)), 3)[-1].switch == 1.0
+    plain = run(omrctl.Controller(p.replace(prescribed_performance=False)), 3)[-1]
+    np.testing.assert_array_equal(plain.eps, plain.e)  # no error transformation
+    shipped = run(omrctl.Controller(p), 3)[-1]
+    assert not np.array_equal(shipped.eps, shipped.e)
 
 
 def test_infinite_gains_are_valid_where_documented() -> None:

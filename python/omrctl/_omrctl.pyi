@@ -63,6 +63,8 @@ class Params:
         u_max: float = ...,
         x_max: float = ...,
         realisation: _Realisation = ...,
+        prescribed_performance: bool = ...,
+        smooth_switch: bool = ...,
         fls_position_centres: npt.ArrayLike = ...,
         fls_position_widths: float | npt.ArrayLike = ...,
         fls_velocity_centres: npt.ArrayLike = ...,
@@ -111,6 +113,10 @@ class Params:
     def x_max(self) -> float: ...
     @property
     def realisation(self) -> _Realisation: ...
+    @property
+    def prescribed_performance(self) -> bool: ...
+    @property
+    def smooth_switch(self) -> bool: ...
     @property
     def fls_position_centres(self) -> _F64: ...
     @property

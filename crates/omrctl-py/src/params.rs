@@ -8,10 +8,10 @@ use numpy::{PyArray1, PyArray2};
 use omrctl_core::{PaperCase, PaperParams, Realisation};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyTuple};
 
 /// Every field, in the order of the Rust struct (with `fls` flattened).
-pub const FIELDS: [&str; 23] = [
+pub const FIELDS: [&str; 25] = [
     "lambda_s",
     "k_s",
     "gamma_1",
@@ -29,6 +29,8 @@ pub const FIELDS: [&str; 23] = [
     "u_max",
     "x_max",
     "realisation",
+    "prescribed_performance",
+    "smooth_switch",
     "fls_position_centres",
     "fls_position_widths",
     "fls_velocity_centres",
@@ -70,6 +72,7 @@ impl PyParams {
     fn get<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
         let p = &self.p;
         let any = |a: Bound<'py, PyArray1<f64>>| a.into_any();
+        let flag = |b: bool| PyBool::new(py, b).to_owned().into_any();
         Ok(match name {
             "lambda_s" => p.lambda_s.into_pyobject(py)?.into_any(),
             "k_s" => p.k_s.into_pyobject(py)?.into_any(),
@@ -90,6 +93,8 @@ impl PyParams {
             "realisation" => realisation_name(p.realisation)
                 .into_pyobject(py)?
                 .into_any(),
+            "prescribed_performance" => flag(p.prescribed_performance),
+            "smooth_switch" => flag(p.smooth_switch),
             "fls_position_centres" => any(PyArray1::from_slice(py, &p.fls.position.centres)),
             "fls_position_widths" => any(PyArray1::from_slice(py, &p.fls.position.widths)),
             "fls_velocity_centres" => any(PyArray1::from_slice(py, &p.fls.velocity.centres)),
@@ -111,6 +116,11 @@ impl PyParams {
             })
         };
         let arr = |v: &Bound<'_, PyAny>, broadcast| vec_from_py::<f64, 3>(v, &what, broadcast);
+        let flag = |v: &Bound<'_, PyAny>| -> PyResult<bool> {
+            v.cast::<PyBool>().map(|b| b.is_true()).map_err(|_| {
+                PyTypeError::new_err(format!("{what} must be a bool, got {}", type_name(v)))
+            })
+        };
         let p = &mut self.p;
         match name {
             "lambda_s" => p.lambda_s = scalar(v)?,
@@ -130,6 +140,8 @@ impl PyParams {
             "u_max" => p.u_max = scalar(v)?,
             "x_max" => p.x_max = scalar(v)?,
             "realisation" => p.realisation = parse_realisation(v)?,
+            "prescribed_performance" => p.prescribed_performance = flag(v)?,
+            "smooth_switch" => p.smooth_switch = flag(v)?,
             "fls_position_centres" => {
                 p.fls.position.centres = vec_from_py::<f64, 5>(v, &what, false)?.into()
             }
@@ -294,6 +306,12 @@ impl PyParams {
             s += &format!("{n}={v:?}, ");
         }
         s += &format!("realisation='{}', ", realisation_name(p.realisation));
+        let py_bool = |b: bool| if b { "True" } else { "False" };
+        s += &format!(
+            "prescribed_performance={}, smooth_switch={}, ",
+            py_bool(p.prescribed_performance),
+            py_bool(p.smooth_switch)
+        );
         s += &format!(
             "fls_position_centres={}, fls_position_widths={}, ",
             fmt_floats(&p.fls.position.centres),
@@ -392,6 +410,18 @@ impl PyParams {
     #[getter]
     fn realisation(&self) -> &'static str {
         realisation_name(self.p.realisation)
+    }
+    /// True (default): the error transformation (16)–(20) enforces the funnel (14); False:
+    /// the ablation with a plain sliding surface s = ė + λ_s e, for comparisons only.
+    #[getter]
+    fn prescribed_performance(&self) -> bool {
+        self.p.prescribed_performance
+    }
+    /// True (default): the smooth switch (30)–(32) blends in the sliding-mode term; False:
+    /// the ablation u = u_a alone (ϱ ≡ 1), for comparisons only.
+    #[getter]
+    fn smooth_switch(&self) -> bool {
+        self.p.smooth_switch
     }
     /// Centres of the five pose memberships (48).
     #[getter]

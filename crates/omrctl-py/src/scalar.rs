@@ -139,6 +139,8 @@ pub fn cast_params<T: Scalar>(p: &PaperParams<f64>) -> PaperParams<T> {
         u_max: f(p.u_max),
         x_max: f(p.x_max),
         realisation: p.realisation,
+        prescribed_performance: p.prescribed_performance,
+        smooth_switch: p.smooth_switch,
         fls: omrctl_core::PerAxisFls {
             position: omrctl_core::MembershipSet {
                 centres: p.fls.position.centres.map(f),
