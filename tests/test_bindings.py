@@ -646,7 +646,13 @@ def test_bank_construction_snapshot_restore_reset() -> None:
     with pytest.raises(TypeError, match=r"params\[1\]"):
         omrctl.ControllerBank([p, 3])
 
+    with pytest.raises(ValueError, match="invalid parameter `beta`"):
+        omrctl.ControllerBank(p.replace(beta=0.4), n=3)
+    with pytest.raises(ValueError, match="at least one"):
+        omrctl.ControllerBank(p, n=0)
+
     bank = omrctl.ControllerBank(p, n=3, dtype="float32")
+    assert bank.params == [p, p, p]
     assert repr(bank) == "ControllerBank(n=3, dtype='float32')"
     initial = bank.snapshot(0)
     for k in range(4):

@@ -3,7 +3,7 @@
 
 use crate::controller::OUTPUT_FIELDS;
 use crate::convert::INPUT_NAMES;
-use crate::errors::StepError;
+use crate::errors::{param_error, StepError};
 use crate::params::PyParams;
 use crate::scalar::{cast_params, step_as, Dtype, Scalar};
 use crate::snapshot::PySnapshot;
@@ -25,7 +25,9 @@ use pyo3::types::{PyDict, PyList};
 #[pyclass(module = "omrctl", name = "ControllerBank")]
 pub struct PyControllerBank {
     rows: Rows,
+    /// The parameters as given: one entry shared by every row, or one per row.
     params: Vec<PaperParams<f64>>,
+    n: usize,
 }
 
 /// The controllers, one `Vec` per dtype so that a row takes only its own type's size.
@@ -34,7 +36,14 @@ enum Rows {
     F32(Vec<PaperController<f32>>),
 }
 
-fn build<T: Scalar>(params: &[PaperParams<f64>]) -> PyResult<Vec<PaperController<T>>> {
+/// `n` controllers from `params`, which has one entry per row or one for all.
+fn build<T: Scalar>(params: &[PaperParams<f64>], n: usize) -> PyResult<Vec<PaperController<T>>> {
+    if let [p] = params {
+        if n != 1 {
+            let c = PaperController::new(cast_params::<T>(p)).map_err(param_error)?;
+            return Ok(vec![c; n]);
+        }
+    }
     params
         .iter()
         .enumerate()
@@ -228,7 +237,7 @@ impl Columns {
 
 impl PyControllerBank {
     fn len(&self) -> usize {
-        self.params.len()
+        self.n
     }
 
     fn index(&self, i: isize) -> PyResult<usize> {
@@ -257,11 +266,11 @@ impl PyControllerBank {
             Some(d) => Dtype::from_py(d)?,
             None => Dtype::F64,
         };
-        let list: Vec<PaperParams<f64>> = if let Ok(p) = params.cast::<PyParams>() {
+        let (list, n) = if let Ok(p) = params.cast::<PyParams>() {
             let n = n.ok_or_else(|| {
                 PyValueError::new_err("n is required when params is a single Params")
             })?;
-            vec![p.get().p; n]
+            (vec![p.get().p], n)
         } else {
             let mut v = Vec::new();
             for item in params.try_iter().map_err(|_| {
@@ -288,18 +297,23 @@ impl PyControllerBank {
                     )));
                 }
             }
-            v
+            let n = v.len();
+            (v, n)
         };
-        if list.is_empty() {
+        if n == 0 {
             return Err(PyValueError::new_err(
                 "a bank needs at least one controller",
             ));
         }
         let rows = match dtype {
-            Dtype::F64 => Rows::F64(build(&list)?),
-            Dtype::F32 => Rows::F32(build(&list)?),
+            Dtype::F64 => Rows::F64(build(&list, n)?),
+            Dtype::F32 => Rows::F32(build(&list, n)?),
         };
-        Ok(Self { rows, params: list })
+        Ok(Self {
+            rows,
+            params: list,
+            n,
+        })
     }
 
     /// Steps every controller once. `t` is a real number or shape (N,); the vectors have
@@ -367,7 +381,12 @@ impl PyControllerBank {
     /// The parameters of every controller.
     #[getter]
     fn params(&self) -> Vec<PyParams> {
-        self.params.iter().map(|p| PyParams { p: *p }).collect()
+        let shared = self.params.len() == 1;
+        (0..self.n)
+            .map(|i| PyParams {
+                p: self.params[if shared { 0 } else { i }],
+            })
+            .collect()
     }
 
     /// "float64" or "float32".
