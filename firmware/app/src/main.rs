@@ -236,7 +236,6 @@ fn main() -> ! {
     systick_start();
     let s = replay(&trace, &mut ctrl, limit);
 
-    let steps = s.steps.max(1);
     let net = s.step_ticks.saturating_sub(s.empty_ticks);
     l.str("omrctl-fw: ticks step=").u64(s.step_ticks).str(" empty=").u64(s.empty_ticks)
         .str(" insns_per_tick=").u64(INSNS_PER_TICK).emit();
@@ -256,7 +255,8 @@ fn main() -> ! {
     if let Some(k) = s.first_mismatch {
         l.str("omrctl-fw: first mismatch at step ").u64(k).emit();
     }
-    // The result line scripts/firmware-check parses.
+    // The result line scripts/firmware-check parses. Per-step means are left
+    // to the script: a u64 division would cost ~0.7 KiB of flash here.
     l.str("omrctl-fw: result steps=").u64(s.steps)
         .str(" errors=").u64(s.errors)
         .str(" mismatches=").u64(s.mismatches)
@@ -264,7 +264,7 @@ fn main() -> ! {
         .str(" state_bytes=").u64(core::mem::size_of::<Ctrl>() as u64)
         .str(" stack_bytes=").u64(s.max_stack as u64)
         .str(" paint_bytes=").u64(PAINT_BYTES as u64)
-        .str(" instructions_per_step=").u64((net * INSNS_PER_TICK + steps / 2) / steps)
+        .str(" instructions_total=").u64(net * INSNS_PER_TICK)
         .emit();
     let ok = s.errors == 0 && s.mismatches == 0 && s.max_stack < PAINT_BYTES && s.steps > 0;
     semihosting::exit(if ok { 0 } else { 1 })

@@ -65,6 +65,17 @@ pub fn exit(code: u32) -> ! {
     }
 }
 
+/// `p / 10` for `p` a power of ten, without dividing: walks a table.
+fn next_lower_power_of_ten(p: u64) -> u64 {
+    let mut q = 1u64;
+    let mut prev = 0u64;
+    while q < p {
+        prev = q;
+        q *= 10;
+    }
+    prev
+}
+
 /// A line buffer that formats integers and hex without `core::fmt`.
 pub struct Line {
     buf: [u8; 160],
@@ -90,20 +101,22 @@ impl Line {
         }
     }
 
+    /// Decimal, by subtracting powers of ten: no 64-bit division, which
+    /// would pull ~0.7 KiB of compiler-builtins into flash.
     pub fn u64(&mut self, mut v: u64) -> &mut Self {
-        let mut digits = [0u8; 20];
-        let mut n = 0;
-        loop {
-            digits[n] = b'0' + (v % 10) as u8;
-            n += 1;
-            v /= 10;
-            if v == 0 {
-                break;
+        let mut started = false;
+        let mut p = 10_000_000_000_000_000_000u64; // 10^19, the largest u64 power of ten
+        while p > 0 {
+            let mut d = 0u8;
+            while v >= p {
+                v -= p;
+                d += 1;
             }
-        }
-        while n > 0 {
-            n -= 1;
-            self.byte(digits[n]);
+            if d != 0 || started || p == 1 {
+                self.byte(b'0' + d);
+                started = true;
+            }
+            p = next_lower_power_of_ten(p);
         }
         self
     }
