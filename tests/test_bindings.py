@@ -514,6 +514,7 @@ def test_float32_and_float64_agree_on_a_short_run() -> None:
     c64 = omrctl.Controller(p, dtype="float64")
     c32 = omrctl.Controller(p, dtype="float32")
     o64, o32 = run(c64, 300), run(c32, 300)
+    assert o32[-1].u.dtype == np.float64 and isinstance(o32[-1].det, float)  # widened
     u64 = np.array([o.u for o in o64])
     u32 = np.array([o.u for o in o32])
     assert not np.array_equal(u64, u32)  # really two different scalar types
