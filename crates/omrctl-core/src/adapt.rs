@@ -73,39 +73,47 @@ pub struct Signals<'a, T, const NB: usize> {
     pub q_u_a: Vector3<T>,
 }
 
-/// One adaptation step: returns the estimates at the end of the interval.
+/// One adaptation step: advances `est` to the end of the interval, in place.
+///
+/// In place, because `ϑ̂_b` is the largest part of the state (NB×3): the step must not
+/// copy it around (on a Cortex-M4F every copy is stack).
 #[inline]
 pub fn update<T: Real, const NB: usize>(
     realisation: Realisation,
     gains: &AdaptGains<T>,
-    est: &Estimates<T, NB>,
+    est: &mut Estimates<T, NB>,
     sig: &Signals<'_, T, NB>,
-) -> Estimates<T, NB> {
+) {
     match realisation {
         Realisation::ForwardEuler => forward_euler(gains, est, sig),
         Realisation::Implicit => implicit(gains, est, sig),
     }
 }
 
+#[inline(never)]
 fn forward_euler<T: Real, const NB: usize>(
     k: &AdaptGains<T>,
-    est: &Estimates<T, NB>,
+    est: &mut Estimates<T, NB>,
     sig: &Signals<'_, T, NB>,
-) -> Estimates<T, NB> {
+) {
     let h = sig.dt;
     let s_tilde = sig.s - est.s_hat;
     let gs = sig.g_inv.component_mul(&sig.s);
     let gst = sig.g_inv.component_mul(&s_tilde);
     let y_a = sig.y_a_t.transpose();
+    // All right-hand sides at the old estimates.
     let pred = sig.y_a_t * (est.theta_a_hat * sig.u) + est.theta_b_hat.tr_mul(sig.y_b) + sig.psi;
-    let s_hat = est.s_hat + (sig.g_inv.component_mul(&pred) + s_tilde * k.beta) * h;
+    est.s_hat += (sig.g_inv.component_mul(&pred) + s_tilde * k.beta) * h;
     let da = (y_a * gs) * sig.q_u_a.transpose() + (y_a * gst) * (sig.u.transpose() * k.gamma_2)
         - est.theta_a_hat * k.sigma_1;
-    let db = sig.y_b * (gs + gst * k.gamma_2).transpose() - est.theta_b_hat * k.sigma_1;
-    Estimates {
-        theta_a_hat: est.theta_a_hat + da * (k.gamma_1 * h),
-        theta_b_hat: est.theta_b_hat + db * (k.gamma_1 * h),
-        s_hat,
+    est.theta_a_hat += da * (k.gamma_1 * h);
+    let gh = k.gamma_1 * h;
+    let leak = T::one() - gh * k.sigma_1;
+    for j in 0..3 {
+        let drive = (gs[j] + gst[j] * k.gamma_2) * gh;
+        for (t, &y) in est.theta_b_hat.column_mut(j).iter_mut().zip(sig.y_b.iter()) {
+            *t = *t * leak + y * drive;
+        }
     }
 }
 
@@ -120,11 +128,12 @@ fn forward_euler<T: Real, const NB: usize>(
 /// [(1 + hβ) I + hκ G⁻¹ D G⁻¹] ŝ⁺ = ŝ + h [G⁻¹ (Y_aᵀϑ̄_a u + ϑ̄_bᵀY_b + ψ) + β s]
 /// D = |u|² Y_aᵀY_a + |Y_b|² I
 /// ```
+#[inline(never)]
 fn implicit<T: Real, const NB: usize>(
     k: &AdaptGains<T>,
-    est: &Estimates<T, NB>,
+    est: &mut Estimates<T, NB>,
     sig: &Signals<'_, T, NB>,
-) -> Estimates<T, NB> {
+) {
     let h = sig.dt;
     let one = T::one();
     let c = one / (one + h * k.gamma_1 * k.sigma_1);
@@ -136,9 +145,15 @@ fn implicit<T: Real, const NB: usize>(
         + (y_a_gs * sig.q_u_a.transpose() + y_a_gs * (sig.u.transpose() * k.gamma_2))
             * (h * k.gamma_1))
         * c;
-    let bar_b =
-        (est.theta_b_hat + sig.y_b * gs.transpose() * (h * k.gamma_1 * (one + k.gamma_2))) * c;
-    let pred_bar = sig.y_a_t * (bar_a * sig.u) + bar_b.tr_mul(sig.y_b) + sig.psi;
+    // ϑ̂_b ← ϑ̄_b, in place.
+    let fb = h * k.gamma_1 * (one + k.gamma_2);
+    for j in 0..3 {
+        let drive = gs[j] * fb;
+        for (t, &y) in est.theta_b_hat.column_mut(j).iter_mut().zip(sig.y_b.iter()) {
+            *t = (*t + y * drive) * c;
+        }
+    }
+    let pred_bar = sig.y_a_t * (bar_a * sig.u) + est.theta_b_hat.tr_mul(sig.y_b) + sig.psi;
     let rhs = est.s_hat + (sig.g_inv.component_mul(&pred_bar) + sig.s * k.beta) * h;
     let d = sig.y_a_t * sig.y_a_t.transpose() * sig.u.norm_squared()
         + Matrix3::identity() * sig.y_b.norm_squared();
@@ -152,11 +167,14 @@ fn implicit<T: Real, const NB: usize>(
         None => rhs.component_div(&a.diagonal()),
     };
     let gsh = sig.g_inv.component_mul(&s_hat);
-    Estimates {
-        theta_a_hat: bar_a - (y_a * gsh) * (sig.u.transpose() * kappa),
-        theta_b_hat: bar_b - sig.y_b * gsh.transpose() * kappa,
-        s_hat,
+    est.theta_a_hat = bar_a - (y_a * gsh) * (sig.u.transpose() * kappa);
+    for j in 0..3 {
+        let drive = gsh[j] * kappa;
+        for (t, &y) in est.theta_b_hat.column_mut(j).iter_mut().zip(sig.y_b.iter()) {
+            *t -= y * drive;
+        }
     }
+    est.s_hat = s_hat;
 }
 
 #[cfg(test)]
@@ -201,7 +219,8 @@ mod tests {
             u: Vector3::new(4.0, -12.0, 6.0),
             q_u_a: Vector3::new(1.0, -2.0, 0.5),
         };
-        let n = implicit(&k, &est, &sig);
+        let mut n = est;
+        implicit(&k, &mut n, &sig);
         // Evaluate the right-hand sides at the *new* estimates (for the composite and σ
         // terms) and check x⁺ = x + h f(x⁺).
         let s_tilde = sig.s - n.s_hat;
@@ -243,7 +262,7 @@ mod tests {
                     u: Vector3::new(12.0, -12.0, 12.0),
                     q_u_a: Vector3::zeros(),
                 };
-                est = update(r, &k, &est, &sig);
+                update(r, &k, &mut est, &sig);
             }
             est.s_hat.norm() + est.theta_a_hat.norm() + est.theta_b_hat.norm()
         };

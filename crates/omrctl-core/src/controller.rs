@@ -224,13 +224,12 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let mut y_b = SVector::<T, NB>::zeros();
         p.fls.basis_into(&input.xi, &input.xi_dot, &mut y_b);
 
-        // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37).
-        let est = if first {
+        // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The new
+        // state is built in a copy and committed only if everything is finite.
+        let mut next = self.state;
+        if first {
             // ŝ(0) = s(0): the prediction error starts at zero.
-            Estimates {
-                s_hat: tr.s,
-                ..self.state.est
-            }
+            next.est.s_hat = tr.s;
         } else {
             let gains = AdaptGains {
                 gamma_1: p.gamma_1,
@@ -248,8 +247,9 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
                 u: self.state.u_prev,
                 q_u_a: self.state.q_u_a_prev,
             };
-            adapt::update(p.realisation, &gains, &self.state.est, &sig)
-        };
+            adapt::update(p.realisation, &gains, &mut next.est, &sig);
+        }
+        let est = &next.est;
 
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
         let b_hat = y_a_t * est.theta_a_hat;
@@ -294,14 +294,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             saturated,
             funnel_violated: tr.violated,
         };
-        let next = State {
-            est,
-            u_prev: u,
-            q_u_a_prev: u_a * kappa,
-            t_prev: input.t,
-            t_0,
-            steps: self.state.steps.saturating_add(1),
-        };
+        next.u_prev = u;
+        next.q_u_a_prev = u_a * kappa;
+        next.t_prev = input.t;
+        next.t_0 = t_0;
+        next.steps = self.state.steps.saturating_add(1);
         if let Some(field) = first_non_finite(&out) {
             return Err(StepError::Overflow { field });
         }
