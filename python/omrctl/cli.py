@@ -1,0 +1,78 @@
+"""The ``omrctl`` command line (also ``python -m omrctl``)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main"]
+
+
+def _rates(text: str) -> list[float]:
+    try:
+        rates = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--rates: not a comma-separated list of numbers: {text!r}") from exc
+    if any(r <= 0 for r in rates):
+        raise argparse.ArgumentTypeError("--rates: every rate must be > 0 Hz")
+    return rates
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="omrctl", description="Adaptive fuzzy sliding-mode control of omnidirectional robots.")
+    p.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = p.add_subparsers(dest="command")
+    r = sub.add_parser("reproduce", help="reproduce the paper's Figures 3-8 and print a metrics table")
+    r.add_argument("--out", default="out", help="output directory for fig3.png ... fig8.png and metrics.json (default: out)")
+    r.add_argument("--rate", type=float, default=1000.0, help="control rate of the figure runs in Hz (default 1000)")
+    r.add_argument(
+        "--rates",
+        type=_rates,
+        default=[200.0, 5000.0],
+        help="further rates (Hz, comma-separated) checked for acceptance, no figures (default 200,5000; '' for none)",
+    )
+    r.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default 20)")
+    r.add_argument("--dpi", type=int, default=150, help="figure resolution (default 150)")
+    r.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    r.add_argument("--check", action="store_true", help="exit with status 1 if any acceptance check fails")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs the command line; returns the exit status."""
+    parser = _parser()
+    args = parser.parse_args(list(argv) if argv is not None else None)
+    if args.version:
+        from . import __version__
+
+        print(__version__)
+        return 0
+    if args.command == "reproduce":
+        from .reproduce import format_table, reproduce
+
+        if args.duration <= 0:
+            parser.error("--duration must be > 0")
+        if args.rate <= 0:
+            parser.error("--rate must be > 0")
+        runs, figures = reproduce(
+            args.out,
+            rate_hz=args.rate,
+            extra_rates=args.rates,
+            duration=args.duration,
+            progress=False if args.no_progress else None,
+            dpi=args.dpi,
+        )
+        print(format_table(runs))
+        print(f"\nwrote {', '.join(str(f) for f in figures)} and {args.out}/metrics.json")
+        failed = [r for r in runs if not r.passed]
+        for r in failed:
+            bad = [k for k, ok in r.checks.items() if not ok]
+            print(f"Case {r.case} at {r.rate_hz:g} Hz failed: {', '.join(bad)}", file=sys.stderr)
+        return 1 if (failed and args.check) else 0
+    parser.print_help()
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
