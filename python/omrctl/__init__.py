@@ -13,7 +13,9 @@ through the compiled module ``omrctl._omrctl``::
 Symbols follow the paper: ``rho`` is the performance bound rho (15), ``switch`` the
 smooth switch varrho (32), ``theta_a_hat`` / ``theta_b_hat`` the adapted estimates.
 The closed-loop tools live in submodules (``omrctl.plant``, ``omrctl.references``,
-``omrctl.simulate``, ``omrctl.metrics``, ``omrctl.plots``), imported on demand.
+``omrctl.simulate``, ``omrctl.metrics``, ``omrctl.plots``); the most used names are
+re-exported here: ``omrctl.simulate(controller, ...)`` runs the sampled closed loop and
+returns a :class:`SimResult`. ``omrctl.plots`` (matplotlib) is imported on demand.
 """
 
 from ._omrctl import (
@@ -29,8 +31,22 @@ from ._omrctl import (
     StepError,
     __version__,
 )
+from .metrics import Metrics, compute_metrics
+from .plant import Plant, PlantBank, PlantParams
+from .references import Circle, FigureEight, LineWithHeading
+from .simulate import SimResult, simulate
 
 __all__ = [
+    "Circle",
+    "FigureEight",
+    "LineWithHeading",
+    "Metrics",
+    "Plant",
+    "PlantBank",
+    "PlantParams",
+    "SimResult",
+    "compute_metrics",
+    "simulate",
     "NB",
     "PAPER_SEED",
     "BankOutput",
