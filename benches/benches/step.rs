@@ -116,6 +116,8 @@ fn floor<T: Real>(c: &mut Criterion, ty: &str) {
         .measurement_time(Duration::from_secs(1))
         .sample_size(40)
         .throughput(Throughput::Elements(64));
+    // The harness alone (black_box, store): subtract it from the others.
+    per_call(&mut g, "identity", spread::<T>(-6.0, 0.0), |x| x);
     per_call(&mut g, "exp", spread::<T>(-6.0, 0.0), |x| x.exp());
     per_call(&mut g, "atanh", spread::<T>(-0.05, 0.05), |x| x.atanh());
     per_call(&mut g, "sin_cos", spread::<T>(-0.3, 0.3), |x| {
