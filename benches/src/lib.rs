@@ -101,30 +101,9 @@ pub type FullGridParams = Params<f64, FullGridFls<f64, 5, 3>, 3375>;
 /// Section 4 (Case 1) with the full 3375-rule grid instead of the per-axis FLS, initial
 /// estimates drawn from `U[0, 0.2)` with the paper's seed as for the default controller.
 pub fn full_grid_params() -> FullGridParams {
-    let b = PaperParams::<f64>::paper(PaperCase::Case1);
-    Params {
-        lambda_s: b.lambda_s,
-        k_s: b.k_s,
-        gamma_1: b.gamma_1,
-        gamma_2: b.gamma_2,
-        sigma_1: b.sigma_1,
-        g_o: b.g_o,
-        b_max: b.b_max,
-        w: b.w,
-        beta: b.beta,
-        rho_0: b.rho_0,
-        rho_inf: b.rho_inf,
-        alpha_0: b.alpha_0,
-        l: b.l,
-        boundary_layer: b.boundary_layer,
-        u_max: b.u_max,
-        x_max: b.x_max,
-        realisation: b.realisation,
-        fls: FullGridFls::paper(),
-        theta_a_hat_0: b.theta_a_hat_0,
-        theta_b_hat_0: SMatrix::zeros(),
-    }
-    .with_random_estimates(PAPER_SEED, 0.0, 0.2)
+    PaperParams::<f64>::paper(PaperCase::Case1)
+        .with_fls(FullGridFls::paper(), SMatrix::zeros())
+        .with_random_estimates(PAPER_SEED, 0.0, 0.2)
 }
 
 /// How the recorded stretch of the loop looked (to check it is a steady state).
