@@ -306,8 +306,11 @@ impl Slot {
 
     fn clear_error(&mut self) {
         self.err_index = -1;
-        put_str(&mut self.err_field, "");
-        put_str(&mut self.err_reason, "");
+        // Only after an error: rewriting 80 bytes on every step costs instructions.
+        if self.err_field[0] != 0 || self.err_reason[0] != 0 {
+            put_str(&mut self.err_field, "");
+            put_str(&mut self.err_reason, "");
+        }
     }
 
     fn set_error(&mut self, status: omrctl_status, field: &str, reason: &str) -> omrctl_status {

@@ -155,10 +155,8 @@ fn steps_are_bit_identical_to_the_rust_controller() {
 fn init_params_with_the_paper_values_is_init() {
     let mut p = core::mem::MaybeUninit::<omrctl_params>::uninit();
     // SAFETY: valid pointer, filled on OK.
-    assert_eq!(
-        unsafe { omrctl_params_paper(OMRCTL_CASE_2, p.as_mut_ptr()) },
-        OMRCTL_OK
-    );
+    let st = unsafe { omrctl_params_paper(OMRCTL_CASE_2, p.as_mut_ptr()) };
+    assert_eq!(st, OMRCTL_OK);
     // SAFETY: written above.
     let p = unsafe { p.assume_init() };
     assert_eq!((p.rho_inf, p.alpha_0, p.seed), ([0.02; 3], [1.0; 3], 2023));
@@ -228,10 +226,8 @@ fn every_non_finite_input_is_reported_with_its_index_and_name() {
             ..Default::default()
         };
         // SAFETY: valid pointers.
-        assert_eq!(
-            unsafe { omrctl_step(&mut *c, &from_floats(&f), &mut o) },
-            OMRCTL_ERR_NON_FINITE
-        );
+        let st = unsafe { omrctl_step(&mut *c, &from_floats(&f), &mut o) };
+        assert_eq!(st, OMRCTL_ERR_NON_FINITE);
         assert_eq!((index(&c), field(&c)), (k as i32, names[k].to_owned()));
         assert_eq!(o.det, 42.0, "output written on error");
         assert_eq!(snap(&c), before, "state changed on error");
