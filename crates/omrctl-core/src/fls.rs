@@ -48,13 +48,30 @@ impl<T: Real, const K: usize> MembershipSet<T, K> {
     #[inline]
     pub fn normalised(&self, x: T) -> [T; K] {
         let mut z = [T::zero(); K];
-        let mut zmax = T::min_value().unwrap_or(-T::one() / T::default_epsilon());
         for (k, zk) in z.iter_mut().enumerate() {
             let d = (x - self.centres[k]) / self.widths[k];
             *zk = -(d * d);
-            if *zk > zmax {
-                zmax = *zk;
+        }
+        let mut zmax = z.first().copied().unwrap_or_else(T::zero);
+        for &zk in z.iter() {
+            if zk > zmax {
+                zmax = zk;
             }
+        }
+        if !zmax.is_finite() {
+            // Every squared distance overflowed (|x| beyond ~1e154 σ): the nearest
+            // centre takes all the weight, as it would in the limit.
+            let mut best = 0;
+            for k in 1..K {
+                if (x - self.centres[k]).abs() < (x - self.centres[best]).abs() {
+                    best = k;
+                }
+            }
+            let mut one_hot = [T::zero(); K];
+            if let Some(b) = one_hot.get_mut(best) {
+                *b = T::one();
+            }
+            return one_hot;
         }
         let mut sum = T::zero();
         for zk in z.iter_mut() {
@@ -68,18 +85,24 @@ impl<T: Real, const K: usize> MembershipSet<T, K> {
         z
     }
 
-    /// Checks that centres are finite and widths finite and positive.
+    /// Checks that centres are finite and at most 1e6 in magnitude, and widths in
+    /// `[1e-6, 1e6]` ([`crate::params::PARAM_LIMIT`]).
     pub fn validate(&self, centres: &'static str, widths: &'static str) -> Result<(), ParamError> {
+        let limit = c::<T>(crate::params::PARAM_LIMIT);
         if K == 0 {
             return Err(ParamError::new(centres, "needs at least one membership"));
         }
         for k in 0..K {
-            if !self.centres[k].is_finite() {
-                return Err(ParamError::new(centres, "must be finite"));
+            let ck = self.centres[k];
+            if !ck.is_finite() || ck.abs() > limit {
+                return Err(ParamError::new(
+                    centres,
+                    "must be finite and at most 1e6 in magnitude",
+                ));
             }
             let w = self.widths[k];
-            if !w.is_finite() || w <= T::zero() {
-                return Err(ParamError::new(widths, "must be finite and > 0"));
+            if !w.is_finite() || w < T::one() / limit || w > limit {
+                return Err(ParamError::new(widths, "must lie in [1e-6, 1e6]"));
             }
         }
         Ok(())
@@ -277,6 +300,12 @@ mod tests {
                 let block: f64 = y.rows(15 * i, 15).sum();
                 assert_relative_eq!(block, 1.0, epsilon = 1e-12);
             }
+        }
+        // Beyond the point where (x − c)/σ squared overflows: still a partition of unity.
+        for x in [1e160, -1e300, f64::MAX] {
+            let m = f.position.normalised(x);
+            assert!(m.iter().all(|v| v.is_finite()));
+            assert_relative_eq!(m.iter().sum::<f64>(), 1.0);
         }
         // Far outside, the nearest corner rule takes all the weight.
         f.basis_into(

@@ -183,6 +183,12 @@ const AXES: [[&str; 3]; 3] = [
     ["rho_0[2]", "rho_inf[2]", "alpha_0[2]"],
 ];
 
+/// The largest magnitude accepted for a gain, constant or initial estimate, and the
+/// reciprocal of the smallest accepted for a positive one. Beyond it a finite parameter
+/// can make every step overflow (in f32 first: `1e6² · 1e6² ≈ 1e24 < 3·10³⁸`), so it
+/// is rejected by name instead. Far outside any physical robot's range.
+pub const PARAM_LIMIT: f64 = 1e6;
+
 /// `x > 0`, false for NaN; `+∞` passes.
 fn gt_zero<T: Real>(x: T) -> bool {
     matches!(
@@ -191,20 +197,30 @@ fn gt_zero<T: Real>(x: T) -> bool {
     )
 }
 
-fn positive<T: Real>(x: T, field: &'static str) -> Result<(), ParamError> {
+fn bounded<T: Real>(x: T, field: &'static str) -> Result<(), ParamError> {
     if !x.is_finite() {
         Err(ParamError::new(field, "must be finite"))
-    } else if x <= T::zero() {
+    } else if x.abs() > c(PARAM_LIMIT) {
+        Err(ParamError::new(field, "must be at most 1e6 in magnitude"))
+    } else {
+        Ok(())
+    }
+}
+
+fn positive<T: Real>(x: T, field: &'static str) -> Result<(), ParamError> {
+    bounded(x, field)?;
+    if x <= T::zero() {
         Err(ParamError::new(field, "must be > 0"))
+    } else if x < c(1.0 / PARAM_LIMIT) {
+        Err(ParamError::new(field, "must be at least 1e-6"))
     } else {
         Ok(())
     }
 }
 
 fn non_negative<T: Real>(x: T, field: &'static str) -> Result<(), ParamError> {
-    if !x.is_finite() {
-        Err(ParamError::new(field, "must be finite"))
-    } else if x < T::zero() {
+    bounded(x, field)?;
+    if x < T::zero() {
         Err(ParamError::new(field, "must be >= 0"))
     } else {
         Ok(())
@@ -227,9 +243,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Params<T, F, NB> {
                 "must be > 0 (or +inf for the paper's gain)",
             ));
         }
-        if !self.beta.is_finite() {
-            return Err(ParamError::new("beta", "must be finite"));
-        }
+        bounded(self.beta, "beta")?;
         if self.beta <= c(0.5) {
             return Err(ParamError::new("beta", "must be > 1/2 (Theorem 1)"));
         }
@@ -252,11 +266,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Params<T, F, NB> {
         if !self.x_max.is_finite() || self.x_max <= T::zero() || self.x_max >= T::one() {
             return Err(ParamError::new("x_max", "must lie in (0, 1)"));
         }
-        if !self.theta_a_hat_0.iter().all(|x| x.is_finite()) {
-            return Err(ParamError::new("theta_a_hat_0", "must be finite"));
+        for &x in self.theta_a_hat_0.iter() {
+            bounded(x, "theta_a_hat_0")?;
         }
-        if !self.theta_b_hat_0.iter().all(|x| x.is_finite()) {
-            return Err(ParamError::new("theta_b_hat_0", "must be finite"));
+        for &x in self.theta_b_hat_0.iter() {
+            bounded(x, "theta_b_hat_0")?;
         }
         self.fls.validate()
     }

@@ -101,6 +101,25 @@ fn invalid_parameters_name_the_field() {
             "fls.velocity.centres",
             Box::new(|p| p.fls.velocity.centres[0] = f64::NAN),
         ),
+        // Finite but so large (or small) that every step would overflow (found by the
+        // Python property tests): rejected by name instead.
+        ("alpha_0[0]", Box::new(|p| p.alpha_0[0] = 1e300)),
+        ("lambda_s", Box::new(|p| p.lambda_s = 1e300)),
+        ("gamma_2", Box::new(|p| p.gamma_2 = 1e7)),
+        ("l", Box::new(|p| p.l = 1e300)),
+        ("rho_inf[0]", Box::new(|p| p.rho_inf[0] = 1e-300)),
+        (
+            "fls.position.widths",
+            Box::new(|p| p.fls.position.widths[0] = 1e-300),
+        ),
+        (
+            "theta_b_hat_0",
+            Box::new(|p| p.theta_b_hat_0[(0, 0)] = 1e300),
+        ),
+        (
+            "theta_a_hat_0",
+            Box::new(|p| p.theta_a_hat_0[(0, 0)] = -1e7),
+        ),
     ];
     for (field, mutate) in cases {
         let mut p = paper();

@@ -1,6 +1,6 @@
 //! `Controller` (one controller of either dtype) and `Output` (one step's result).
 
-use crate::convert::{vec3, vec_to_py};
+use crate::convert::{real_named, vec3, vec_to_py};
 use crate::errors::{param_error, step_error};
 use crate::params::PyParams;
 use crate::scalar::{AnyController, Dtype};
@@ -50,7 +50,7 @@ impl PyController {
     #[pyo3(signature = (t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot))]
     fn step(
         &mut self,
-        t: f64,
+        t: &Bound<'_, PyAny>,
         xi: &Bound<'_, PyAny>,
         xi_dot: &Bound<'_, PyAny>,
         xi_d: &Bound<'_, PyAny>,
@@ -58,7 +58,7 @@ impl PyController {
         xi_d_ddot: &Bound<'_, PyAny>,
     ) -> PyResult<PyOutput> {
         let input = Input {
-            t,
+            t: real_named(t, "t")?,
             xi: vec3(xi, 0)?,
             xi_dot: vec3(xi_dot, 1)?,
             xi_d: vec3(xi_d, 2)?,

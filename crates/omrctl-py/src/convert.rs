@@ -9,8 +9,8 @@ use crate::scalar::Scalar;
 use nalgebra::{SMatrix, SVector, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{
-    AllowTypeChange, Element, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods,
-    PyUntypedArrayMethods,
+    AllowTypeChange, Element, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn,
+    PyArrayMethods, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -110,17 +110,31 @@ pub const INPUT_NAMES: [&str; 5] = ["xi", "xi_dot", "xi_d", "xi_d_dot", "xi_d_dd
 
 #[inline]
 fn real(item: &Bound<'_, PyAny>, which: usize, i: usize) -> PyResult<f64> {
-    item.extract::<f64>().map_err(|_| {
-        let ty = item
-            .get_type()
-            .name()
-            .map(|n| n.to_string())
-            .unwrap_or_else(|_| "?".into());
-        PyTypeError::new_err(format!(
-            "input `{}` must be a real number, got {ty}",
-            COMPONENTS[which][i]
-        ))
-    })
+    real_named(item, COMPONENTS[which][i])
+}
+
+/// A real number for the input `name`. An int beyond the float range is a real number
+/// that is not finite as a float: a `StepError` (a `ValueError`) naming the field, like
+/// an infinite float. Anything else that is not a real number is a `TypeError` naming it.
+#[inline]
+pub fn real_named(item: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    item.extract::<f64>().map_err(|e| not_real(item, name, e))
+}
+
+#[cold]
+fn not_real(item: &Bound<'_, PyAny>, name: &str, err: PyErr) -> PyErr {
+    let py = item.py();
+    if err.is_instance_of::<pyo3::exceptions::PyOverflowError>(py) {
+        return StepError::new_err(format!(
+            "input `{name}` is not finite (out of the float range)"
+        ));
+    }
+    let ty = item
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    PyTypeError::new_err(format!("input `{name}` must be a real number, got {ty}"))
 }
 
 #[cold]
@@ -169,6 +183,13 @@ pub fn vec3(obj: &Bound<'_, PyAny>, which: usize) -> PyResult<Vector3<f64>> {
 #[cold]
 fn vec3_generic(obj: &Bound<'_, PyAny>, which: usize) -> PyResult<Vector3<f64>> {
     if let Ok(a) = obj.cast::<numpy::PyUntypedArray>() {
+        // numpy would cast complex values to float, dropping the imaginary part.
+        if a.dtype().kind() == b'c' {
+            return Err(PyTypeError::new_err(format!(
+                "input `{}` must be an array of real numbers, got complex",
+                INPUT_NAMES[which]
+            )));
+        }
         if a.ndim() != 1 {
             return Err(StepError::new_err(format!(
                 "input `{}` must have shape (3,), got {}",
