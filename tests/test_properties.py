@@ -675,3 +675,44 @@ def test_parameters_that_make_every_step_fail_are_rejected_by_name(
             ctrl.step(*good_inputs(k * 1e-3))
     pytest.xfail("core: Params::validate accepts this set; every step then fails with an "
                  "overflow that names no parameter")
+
+
+# Combinations found with every field inside the core's per-field bounds (|x| <= 1e6,
+# positive ones >= 1e-6): each field alone runs, together they overflow a float32
+# controller within two steps from the paper's start (hypothesis, minimised). In float64
+# they run.
+FLOAT32_COMBINATIONS = [
+    pytest.param(dict(alpha_0=4.4e5, l=6.0e4, w=20.0, gamma_2=0.0, sigma_1=0.0, g_o=1.0,
+                      rho_0=1.0, rho_inf=0.5, b_max=math.inf, u_max=math.inf,
+                      boundary_layer=0.0, x_max=0.5),
+                 id="alpha_0=4.4e5,l=6e4,no limits"),
+    pytest.param(dict(rho_0=0.0498, rho_inf=0.0249, x_max=0.999999, b_max=1e6, u_max=1e6,
+                      gamma_2=0.0, sigma_1=0.0, g_o=1.0, boundary_layer=0.0),
+                 id="x_max=1-1e-6,start outside the funnel"),
+]
+
+
+@pytest.mark.parametrize("changes", FLOAT32_COMBINATIONS)
+def test_float32_combinations_that_overflow_are_rejected(changes: dict[str, Any]) -> None:
+    p = omrctl.Params.paper(1).replace(**changes)
+    ok64 = omrctl.Controller(p)
+    plant = Plant()
+    plant.reset((0.1, 0.1, 0.1), (0.0, 0.0, 0.0))
+    ref = Circle()
+    for k in range(20):  # float64 runs them
+        out = ok64.step(k * 1e-3, plant.xi, plant.xi_dot, *ref(k * 1e-3))
+        plant.advance(np.clip(out.u, -1e3, 1e3).tolist(), 1e-3)
+    try:
+        ctrl = omrctl.Controller(p, dtype="float32")
+    except omrctl.ParamError:
+        return
+    plant.reset((0.1, 0.1, 0.1), (0.0, 0.0, 0.0))
+    for k in range(20):
+        try:
+            out = ctrl.step(k * 1e-3, plant.xi, plant.xi_dot, *ref(k * 1e-3))
+        except omrctl.StepError as e:
+            assert "too large" in str(e)
+            pytest.xfail(f"core: a float32 controller accepts this set and overflows at step "
+                         f"{k}; per-field bounds do not bound products of fields (and x_max "
+                         f"near 1 makes g = 1 - x_max² ~ 2e-6 in float32)")
+        plant.advance(np.clip(out.u, -1e3, 1e3).tolist(), 1e-3)
