@@ -216,7 +216,15 @@ class Loop:
 
 
 def run(fault: Fault | None = None, *, duration: float = 30.0, rate_hz: float = 1000.0,
-        case: int = 1, params: omrctl.Params | None = None) -> Trace:
+        case: int = 1, params: omrctl.Params | None = None,
+        freeze_above: float | None = None) -> Trace:
+    """One closed-loop run with ``fault``.
+
+    ``freeze_above`` emulates a candidate core change from outside, through snapshots:
+    after any step on which the controller sees max_i |e_i|/ρ_i above it, ϑ̂_a and ϑ̂_b
+    are put back to their values before that step (ŝ and the rest are kept), i.e. the
+    adaptation is frozen near the funnel wall.
+    """
     fault = fault if fault is not None else Fault()
     params = params if params is not None else omrctl.Params.paper(case)
     loop = Loop(params, rate_hz, fault)
@@ -240,11 +248,18 @@ def run(fault: Fault | None = None, *, duration: float = 30.0, rate_hz: float = 
         xi, xd = loop.plant.xi, loop.plant.xi_dot
         r = ref(t)
         xm, xdm = fault.measurement(t, xi, xd)
+        if freeze_above is not None:
+            before = loop.ctrl.snapshot()
         try:
             out = loop.ctrl.step(t, xm, xdm, r[0], r[1], r[2])
         except omrctl.StepError:
             completed = False
             break
+        if freeze_above is not None and float((np.abs(out.e) / out.rho).max()) > freeze_above:
+            d = loop.ctrl.snapshot().to_dict()
+            b = before.to_dict()
+            d["theta_a_hat"], d["theta_b_hat"] = b["theta_a_hat"], b["theta_b_hat"]
+            loop.ctrl.restore(omrctl.Snapshot.from_dict(d))
         u = out.u.tolist()
         up = fault.plant_input(t, u)
         E[k] = (xi[0] - r[0][0], xi[1] - r[0][1], xi[2] - r[0][2])
@@ -471,6 +486,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "reliability")
     ap.add_argument("--duration", type=float, default=30.0)
     ap.add_argument("--t-fault", type=float, default=10.0)
+    ap.add_argument("--freeze-above", type=float, default=0.9,
+                    help="threshold of |e|/ρ for the emulated adaptation freeze (last table)")
     args = ap.parse_args(argv)
 
     u_max = omrctl.Params.paper(1).u_max
@@ -515,6 +532,19 @@ def main(argv: list[str] | None = None) -> int:
     for s in rows:
         print(f"{s['name']}: peak |e| {s['peak_e']:.3e}, ‖ϑ̂_b‖ deviation from nominal "
               f"{s['theta_b_jump']:.3f}")
+    print()
+    print(f"A candidate core change, emulated through snapshot/restore: the adaptation "
+          f"frozen on steps where max |e_i|/ρ_i > {args.freeze_above:g}:")
+    print()
+    print(HEADER)
+    for f in all_faults(args.t_fault):
+        if f.name in ("push", "stale", "push_inside", "stale_0.1s"):
+            tr = run(f, duration=args.duration, freeze_above=args.freeze_above)
+            s = summarise(tr, nominal, u_max)
+            s["recovered"] = bool(s["finite"] and s["tail_e"] <= 1.5 * s["nominal_tail_e"]
+                                  and (tr.ratio[tr.t >= tr.t[-1] - 5.0] < 1.0).all())
+            print(fmt_row(s))
+    print()
     print(f"wrote {args.out}/fault_*.png")
     if failures:
         print("FAILED:")
