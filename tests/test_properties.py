@@ -49,7 +49,7 @@ SPECIAL = [
     math.nan, math.inf, -math.inf, 0.0, -0.0, TINY, -TINY, 2.2250738585072014e-308,
     1e-310, 1e300, -1e300, 1.7976931348623157e308, -1.7976931348623157e308, 3.4e38, 1e39,
 ]
-FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FAST = settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 # Parameter sets the step properties run on: the paper's two cases, the literal
 # realisation, no limits at all, and the two ablations (the one without the smooth switch
