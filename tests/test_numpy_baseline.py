@@ -147,3 +147,18 @@ def test_numpy_baseline_rejects_like_the_core() -> None:
     assert out.u.shape == (3, 3)
     np.testing.assert_array_equal(nb.ok, [True, False, True])
     assert np.isnan(out.u[1]).all() and np.isfinite(out.u[[0, 2]]).all()
+
+
+def test_compare_python_runs_end_to_end(tmp_path: Path) -> None:
+    """benches/compare_python.py with minimal repeats: it runs and writes its outputs."""
+    import json
+
+    import compare_python
+
+    plot, out = tmp_path / "scaling.png", tmp_path / "python.json"
+    assert compare_python.main(["--repeats", "1", "--target-ms", "1", "--sim-repeats", "1",
+                                "--plot", str(plot), "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert plot.stat().st_size > 0
+    assert len(r["rust_bank_per_controller_us"]) == len(r["bank_sizes"])
+    assert r["numpy_single_us"] > r["rust_single_us"] > 0
