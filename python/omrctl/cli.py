@@ -36,6 +36,20 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--dpi", type=int, default=150, help="figure resolution (default 150)")
     r.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     r.add_argument("--check", action="store_true", help="exit with status 1 if any acceptance check fails")
+    e = sub.add_parser(
+        "evaluate",
+        help="compare the controller with baselines and ablations (Monte Carlo, disturbances, rate sweep)",
+    )
+    e.add_argument("--quick", action="store_true", help="reduced counts and durations (the < 2 min pipeline check)")
+    e.add_argument(
+        "--out",
+        default=None,
+        help="Markdown report to write; plots and results.json go to evaluation/ beside it "
+        "(default: docs/EVALUATION.md, or out/evaluation-quick/EVALUATION.md with --quick)",
+    )
+    e.add_argument("--workers", type=int, default=None, help="worker processes (default: one per CPU)")
+    e.add_argument("--dpi", type=int, default=110, help="plot resolution (default 110)")
+    e.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     return p
 
 
@@ -70,6 +84,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             bad = [k for k, ok in r.checks.items() if not ok]
             print(f"Case {r.case} at {r.rate_hz:g} Hz failed: {', '.join(bad)}", file=sys.stderr)
         return 1 if (failed and args.check) else 0
+    if args.command == "evaluate":
+        from .evaluate import SuiteConfig, evaluate, write_report
+        from .progress import format_seconds
+
+        if args.workers is not None and args.workers < 1:
+            parser.error("--workers must be >= 1")
+        out = args.out or ("out/evaluation-quick/EVALUATION.md" if args.quick else "docs/EVALUATION.md")
+        config = SuiteConfig.quick() if args.quick else SuiteConfig.full()
+        ev = evaluate(config, workers=args.workers, progress=False if args.no_progress else None)
+        paths = write_report(ev, out, dpi=args.dpi)
+        print(f"{len(ev.results)} jobs in {format_seconds(ev.wall_time)} on {ev.workers} workers")
+        print("wrote " + ", ".join(str(p) for p in paths))
+        return 0
     parser.print_help()
     return 2
 
