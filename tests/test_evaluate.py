@@ -1,0 +1,185 @@
+"""The evaluation suite (omrctl.evaluate) and its baselines (omrctl.baselines).
+
+``omrctl evaluate --quick`` runs end to end here; the full run is marked ``slow`` and is
+excluded by default (``pytest -m slow`` runs it).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import omrctl
+from omrctl.baselines import (
+    PID,
+    ComputedTorque,
+    Funnel,
+    PDGains,
+    PIDBank,
+    PIDGains,
+    limit_voltage,
+)
+from omrctl.evaluate import (
+    SCENARIOS,
+    Job,
+    SuiteConfig,
+    conditions,
+    draw_runs,
+    evaluate,
+    run_job,
+)
+from omrctl.metrics import compute_metrics
+from omrctl.plant import Plant, PlantParams
+from omrctl.simulate import simulate
+
+
+def test_quick_evaluation_writes_the_report_and_the_shipped_controller_holds_the_funnel(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "report" / "EVALUATION.md"
+    proc = subprocess.run(
+        [sys.executable, "-m", "omrctl", "evaluate", "--quick", "--out", str(out), "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    text = out.read_text()
+    for heading in ("## The paper's claims, measured", "### Baseline tuning", "### Push recovery",
+                    "### Control-rate sweep", "### Failures"):
+        assert heading in text
+    for claim in ("**(i)", "**(ii)", "**(iii)", "**(iv)"):
+        assert claim in text
+    figs = out.parent / "evaluation"
+    for name in ("tuning", "success", "mc_boxplots", "exact_boxplots", "traces_circle1",
+                 "push_sweep", "push_traces", "rate_sweep"):
+        png = figs / f"{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
+        assert f"evaluation/{name}.png" in text
+    results = json.loads((figs / "results.json").read_text())
+    assert results["command"] == "omrctl evaluate --quick"
+    assert results["workers"] >= 1
+    groups = {j["group"] for j in results["jobs"]}
+    assert groups == {"main", "sweep", "push"}
+    nominal = [j for j in results["jobs"] if j["group"] == "main" and j["condition"] in ("exact", "mc")]
+    assert {j["scenario"] for j in nominal} == set(SCENARIOS)
+    for j in nominal:
+        shipped = j["controllers"]["shipped"]
+        assert shipped["runs"] == SuiteConfig.quick().n_runs
+        assert shipped["success"] == shipped["runs"], (j["scenario"], j["condition"], shipped)
+        assert shipped["max_ratio"]["max"] < 1.0
+        assert set(j["controllers"]) >= {"shipped", "literal", "no_composite", "no_pp", "no_switch",
+                                         "pid", "ct", "no_fuzzy", "ct_no_eta"}
+
+
+def test_batch_loop_reproduces_simulate_and_compute_metrics() -> None:
+    """The batched loop (bank + PlantBank) gives the metrics of simulate() on the scalar
+    Plant, run for run, for the core controller and a baseline."""
+    duration, n = 3.0, 2
+    cond = conditions(duration)["mc"]
+    job = Job("main", "circle1", cond, ("shipped", "pid"), n, 1000.0, duration, 7, 1.0, 10.0, 20.0)
+    res = run_job(job)
+    draws = draw_runs(SCENARIOS["circle1"], n, 7, cond.spread)
+    funnel = Funnel.of(omrctl.Params.paper(1))
+    for i in range(n):
+        for key in ("shipped", "pid"):
+            ctrl = (omrctl.Controller(omrctl.Params.paper(1, seed=draws.seeds[i])) if key == "shipped"
+                    else PID(PIDGains.from_bandwidth(10.0), funnel=funnel))
+            sim = simulate(ctrl, plant=Plant(draws.plants[i]), xi0=draws.xi0[i], duration=duration,
+                           rate_hz=1000.0, progress=False)
+            m = compute_metrics(sim.t, sim.tracking_error, sim.rho, sim.u, sim.switch, tail_window=1.0)
+            got = {k: float(v[i]) for k, v in res.runs[key].metrics.items()}
+            want = {
+                "max_ratio": max(m.max_ratio),
+                "tail_max_e": max(m.tail_max_abs_e),
+                "iae": sum(m.iae),
+                "rms": math.sqrt(sum(r * r for r in m.rms)),
+                "max_u": max(m.max_abs_u),
+                "energy": m.control_energy,
+                "chatter": max(m.chattering_index),
+                "tail_chatter": max(m.tail_chattering_index),
+                "switch_share": m.switch_share,
+                "success": float(m.funnel_held),
+            }
+            for k, v in want.items():
+                assert got[k] == pytest.approx(v, rel=1e-9, abs=1e-12), (key, i, k)
+
+
+def test_draws_start_strictly_inside_the_funnel_and_repeat() -> None:
+    sc = SCENARIOS["circle1"]
+    d = draw_runs(sc, 50, 2023, 0.3)
+    e0 = d.xi0 - np.asarray(sc.reference(0.0)[0])
+    assert np.all(np.abs(e0) < 0.95 * 0.5)
+    assert np.all((d.xi0 >= 0.0) & (d.xi0 <= 0.2))
+    again = draw_runs(sc, 50, 2023, 0.0)
+    np.testing.assert_array_equal(again.xi0, d.xi0)  # the spread does not change the poses
+    assert again.seeds == d.seeds
+    assert all(p == PlantParams() for p in again.plants)
+    for p in d.plants:
+        assert 0.7 * 10.0 <= p.m <= 1.3 * 10.0 and p.r == PlantParams().r
+
+
+def test_failed_runs_are_recorded_not_raised() -> None:
+    """The literal realisation overflows; its runs fail with a message, the others go on."""
+    cond = conditions(6.0)["exact"]
+    res = run_job(Job("main", "circle1", cond, ("literal", "shipped"), 2, 1000.0, 6.0, 2023, 1.0, 10.0, 20.0))
+    lit, ship = res.runs["literal"], res.runs["shipped"]
+    assert not lit.metrics["completed"].any() and not lit.metrics["success"].any()
+    assert all(e for e in lit.errors)
+    assert np.all(lit.metrics["fail_time"] > 0.0)
+    assert ship.metrics["success"].all() and ship.errors == [None, None]
+
+
+def test_computed_torque_with_the_true_model_commands_the_wanted_acceleration() -> None:
+    p = PlantParams().perturbed(3)
+    plant = Plant(p, xi0=(0.3, -0.2, 0.4), xi_dot0=(0.1, 0.2, -0.3))
+    ct = ComputedTorque(PDGains.from_bandwidth(5.0), p, u_max=math.inf)
+    out = ct.step(0.0, plant.xi, plant.xi_dot, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    e, e_dot = np.asarray(plant.xi), np.asarray(plant.xi_dot)
+    np.testing.assert_allclose(plant.acceleration(out.u.tolist()), -25.0 * e - 10.0 * e_dot, atol=1e-12)
+    # the reported eta is (24): the acceleration at u = 0
+    np.testing.assert_allclose(out.eta_hat, plant.acceleration((0.0, 0.0, 0.0)), atol=1e-12)
+    assert out.switch == 0.0 and math.isnan(out.det)
+
+
+def test_pid_decouples_the_nominal_robot_and_winds_up_only_when_unsaturated() -> None:
+    plant = Plant(PlantParams(), h=None, xi0=(0.3, -0.2, 0.4), xi_dot0=(0.1, 0.2, -0.3))
+    pid = PIDBank(PIDGains.from_bandwidth(2.0), 1, u_max=math.inf)
+    z = np.zeros((1, 3))
+    out = pid.step(0.0, np.array([plant.xi]), np.array([plant.xi_dot]), z, z, z)
+    e, e_dot = np.asarray(plant.xi), np.asarray(plant.xi_dot)
+    np.testing.assert_allclose(plant.acceleration(out.u[0].tolist()), -12.0 * e - 6.0 * e_dot, atol=1e-12)
+
+    big = np.array([[5.0, 0.0, 0.0]])
+    sat = PIDBank(PIDGains.from_bandwidth(2.0), 1, u_max=1.0)
+    first = sat.step(0.0, big, z, z, z, z)
+    assert first.saturated[0]
+    sat.step(0.1, big, z, z, z, z)  # held: the previous step saturated
+    free = PIDBank(PIDGains.from_bandwidth(2.0), 1, u_max=math.inf)
+    free.step(0.0, big, z, z, z, z)
+    a = free.step(0.1, big, z, z, z, z)
+    b = sat.step(0.2, z, z, z, z, z)  # integrator still zero: no windup left
+    assert np.all(np.abs(b.u) < 1e-12)
+    assert np.any(np.abs(a.u) > 1.0)
+
+
+def test_limit_voltage_keeps_the_direction() -> None:
+    u = np.array([[24.0, -6.0, 3.0], [1.0, 2.0, -3.0]])
+    lim, sat = limit_voltage(u, 12.0)
+    np.testing.assert_allclose(lim[0], u[0] / 2.0)
+    np.testing.assert_array_equal(lim[1], u[1])
+    assert sat.tolist() == [True, False]
+
+
+@pytest.mark.slow
+def test_full_evaluation_shipped_controller_holds_every_nominal_run() -> None:  # pragma: no cover
+    ev = evaluate(SuiteConfig.full(), progress=False)
+    for jr in ev.results:
+        if jr.job.group == "main" and jr.job.condition.undisturbed:
+            assert jr.runs["shipped"].metrics["success"].all(), jr.job.title
