@@ -111,10 +111,23 @@ fn forward_euler<T: Real, const NB: usize>(
     let leak = T::one() - gh * k.sigma_1;
     for j in 0..3 {
         let drive = (gs[j] + gst[j] * k.gamma_2) * gh;
-        for (t, &y) in est.theta_b_hat.column_mut(j).iter_mut().zip(sig.y_b.iter()) {
+        for (t, &y) in column(&mut est.theta_b_hat, j)
+            .iter_mut()
+            .zip(sig.y_b.as_slice())
+        {
             *t = *t * leak + y * drive;
         }
     }
+}
+
+/// Column `j` of an NB×3 matrix as a plain slice (column-major storage). A slice loop
+/// compiles to straight-line code; nalgebra's strided `column_mut().iter_mut()` did not
+/// (+60 % instructions per step, measured with callgrind).
+#[inline(always)]
+fn column<T: Real, const NB: usize>(m: &mut SMatrix<T, NB, 3>, j: usize) -> &mut [T] {
+    let all = m.as_mut_slice();
+    let (lo, hi) = (j * NB, (j + 1) * NB);
+    all.get_mut(lo..hi).unwrap_or_default()
 }
 
 /// Backward Euler of the composite subsystem (derivation in `docs/derivation.md` §5).
@@ -149,7 +162,10 @@ fn implicit<T: Real, const NB: usize>(
     let fb = h * k.gamma_1 * (one + k.gamma_2);
     for j in 0..3 {
         let drive = gs[j] * fb;
-        for (t, &y) in est.theta_b_hat.column_mut(j).iter_mut().zip(sig.y_b.iter()) {
+        for (t, &y) in column(&mut est.theta_b_hat, j)
+            .iter_mut()
+            .zip(sig.y_b.as_slice())
+        {
             *t = (*t + y * drive) * c;
         }
     }
@@ -170,7 +186,10 @@ fn implicit<T: Real, const NB: usize>(
     est.theta_a_hat = bar_a - (y_a * gsh) * (sig.u.transpose() * kappa);
     for j in 0..3 {
         let drive = gsh[j] * kappa;
-        for (t, &y) in est.theta_b_hat.column_mut(j).iter_mut().zip(sig.y_b.iter()) {
+        for (t, &y) in column(&mut est.theta_b_hat, j)
+            .iter_mut()
+            .zip(sig.y_b.as_slice())
+        {
             *t -= y * drive;
         }
     }

@@ -98,14 +98,17 @@ impl<T: Real, const NB: usize> State<T, NB> {
         }
     }
 
+    /// Every value finite. Folds without stopping early, so the compiler can vectorise
+    /// it (the short-circuiting form cost 15 % of a step).
     fn is_finite(&self) -> bool {
-        self.est.theta_a_hat.iter().all(|x| x.is_finite())
-            && self.est.theta_b_hat.iter().all(|x| x.is_finite())
-            && self.est.s_hat.iter().all(|x| x.is_finite())
-            && self.u_prev.iter().all(|x| x.is_finite())
-            && self.q_u_a_prev.iter().all(|x| x.is_finite())
-            && self.t_prev.is_finite()
-            && self.t_0.is_finite()
+        let all = |s: &[T]| s.iter().fold(true, |ok, x| ok & x.is_finite());
+        all(self.est.theta_a_hat.as_slice())
+            & all(self.est.theta_b_hat.as_slice())
+            & all(self.est.s_hat.as_slice())
+            & all(self.u_prev.as_slice())
+            & all(self.q_u_a_prev.as_slice())
+            & self.t_prev.is_finite()
+            & self.t_0.is_finite()
     }
 }
 

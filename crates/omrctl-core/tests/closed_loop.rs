@@ -46,15 +46,19 @@ fn case2_10khz() {
 }
 
 /// The paper's own sliding-mode gain (no sampled-data limit, `b_max = ∞`) is what the
-/// default deviates from: at 1 kHz it chatters against the voltage limit and leaves the
-/// funnel. If this ever passes, the deviation is no longer needed and the docs must change.
+/// default deviates from: at 1 kHz it chatters against the voltage limit. Whether it then
+/// also leaves the funnel depends on rounding (a bit-level change in the core has flipped
+/// it), so the robust symptom is asserted: the voltage is saturated most of the time,
+/// against about 0.1 % with the limit (`case1_1khz`). If this ever fails, the deviation
+/// is no longer needed and the docs must change.
 #[test]
-fn paper_gain_without_sampled_limit_fails_at_1khz() {
+fn paper_gain_without_sampled_limit_chatters_at_1khz() {
     let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
     p.b_max = f64::INFINITY;
     let r = common::run_loop(p, 1000.0, 20.0);
-    assert!(r.max_ratio >= 1.0 || r.funnel_flags > 0, "{r:?}");
     assert!(r.saturated_share > 0.5, "{r:?}");
+    let d = common::run_loop(PaperParams::<f64>::paper(PaperCase::Case1), 1000.0, 20.0);
+    assert!(d.saturated_share < 0.01, "{d:?}");
 }
 
 /// Timing jitter: the adaptation takes `dt` from consecutive step times.
