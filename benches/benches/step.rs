@@ -2,8 +2,8 @@
 //! the libm calls that bound it from below (see docs/BENCHMARKS.md).
 //!
 //! `cargo bench -p omrctl-benches` (or `cargo bench` from the repository root). Every
-//! group is short (0.5 s warm-up, 2 s of samples): the whole run takes about a minute and
-//! a half on two cores, plus the build.
+//! group is short (0.5 s warm-up, 1–3 s of samples): the whole run takes about 40 s
+//! on two cores, plus the build.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -14,7 +14,7 @@ use nalgebra::{SVector, Vector3};
 use omrctl_benches::{full_grid_params, Replay};
 use omrctl_core::{FuzzyBasis, PaperCase, PaperParams, PerAxisFls, Real};
 
-/// Recorded steady state: 10 s of closed loop (ρ within 1 % of ρ_∞), then 4096 steps
+/// Recorded steady state: 10 s of closed loop (ρ = 0.053, ρ_∞ = 0.05), then 4096 steps
 /// (4.1 s of the circle) that the benches cycle through.
 const WARM_S: f64 = 10.0;
 const N_REC: usize = 4096;

@@ -15,7 +15,7 @@ fn main() {
     };
     assert!(steps > 0, "STEPS must be a positive integer");
     let mut ctrl = Controller::new(PaperParams::<f64>::paper(PaperCase::Case1)).unwrap();
-    // 10 s of closed loop first: the funnel has settled (ρ within 1 % of ρ_∞).
+    // 10 s of closed loop first: the funnel has settled (ρ = 0.053, ρ_∞ = 0.05).
     let trace = record(&mut ctrl, 10.0, steps);
     eprintln!("recorded stretch: {:?}", trace.stats);
     ctrl.restore(trace.start).unwrap();
