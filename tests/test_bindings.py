@@ -177,7 +177,8 @@ def test_params_dict_and_pickle_round_trip() -> None:
     assert list(d) == [
         "lambda_s", "k_s", "gamma_1", "gamma_2", "sigma_1", "g_o", "b_max", "w", "beta",
         "rho_0", "rho_inf", "alpha_0", "l", "boundary_layer", "u_max", "x_max",
-        "realisation", "prescribed_performance", "smooth_switch", "fls_position_centres",
+        "realisation", "prescribed_performance", "smooth_switch", "recovery", "x_freeze",
+        "fls_position_centres",
         "fls_position_widths", "fls_velocity_centres", "fls_velocity_widths", "theta_a_hat_0",
         "theta_b_hat_0",
     ]

@@ -65,6 +65,8 @@ class Params:
         realisation: _Realisation = ...,
         prescribed_performance: bool = ...,
         smooth_switch: bool = ...,
+        recovery: bool = ...,
+        x_freeze: float = ...,
         fls_position_centres: npt.ArrayLike = ...,
         fls_position_widths: float | npt.ArrayLike = ...,
         fls_velocity_centres: npt.ArrayLike = ...,
@@ -117,6 +119,10 @@ class Params:
     def prescribed_performance(self) -> bool: ...
     @property
     def smooth_switch(self) -> bool: ...
+    @property
+    def recovery(self) -> bool: ...
+    @property
+    def x_freeze(self) -> float: ...
     @property
     def fls_position_centres(self) -> _F64: ...
     @property

@@ -44,7 +44,6 @@ import multiprocessing as mp
 import os
 import platform
 import subprocess
-import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -68,20 +67,30 @@ __all__ = [
     "Push",
     "Condition",
     "SuiteConfig",
+    "Draws",
     "Job",
+    "TuneJob",
     "Trace",
     "ControllerRuns",
     "JobResult",
     "TuneResult",
     "Evaluation",
     "CONTROLLERS",
+    "MAIN_CONTROLLERS",
+    "EXTRA_CONTROLLERS",
     "SCENARIOS",
+    "METRICS",
+    "PUSH_FORCE",
     "conditions",
+    "push_condition",
     "draw_runs",
     "run_job",
     "tune_bandwidth",
     "run_jobs",
+    "build_jobs",
     "evaluate",
+    "summarise",
+    "results_dict",
     "write_report",
 ]
 
@@ -132,16 +141,17 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                        "u_max = 12 V, boundary layer 0.05 (docs/derivation.md)"),
         ControllerSpec("literal", "literal paper", "core",
                        (("realisation", "forward_euler"), ("u_max", INF), ("b_max", INF),
-                        ("boundary_layer", 0.0)),
+                        ("boundary_layer", 0.0), ("recovery", False)),
                        about="forward Euler, no voltage limit, the paper's SMC gain, sign "
-                       "function (derivation.md §6)"),
+                       "function, no recovery guard (derivation.md §6)"),
         ControllerSpec("no_composite", "γ₂ = 0 (Lyapunov only)", "core", (("gamma_2", 0.0),),
                        about="the plain Lyapunov update, the paper's own comparison"),
         ControllerSpec("no_pp", "no prescribed perf.", "core",
                        (("prescribed_performance", False),),
                        about="plain sliding surface s = ė + λ_s e (G = I), no funnel"),
-        ControllerSpec("no_switch", "no switch (u_a only)", "core", (("smooth_switch", False),),
-                       about="ϱ ≡ 1: u = u_a = −B̂⁻¹v alone"),
+        ControllerSpec("no_switch", "no switch (u_a only)", "core",
+                       (("smooth_switch", False), ("recovery", False)),
+                       about="ϱ ≡ 1: u = u_a = −B̂⁻¹v alone (recovery off: it would set ϱ = 0)"),
         ControllerSpec("no_fuzzy", "constant basis", "core", _CONSTANT_BASIS,
                        about="all membership centres at 0, so Y_b is constant and η̂ is an "
                        "adaptive bias (no function approximation)"),
@@ -1411,8 +1421,9 @@ def _plot_traces(ev: Evaluation, path: Path, scenario: str, condition: str, dpi:
         ax.grid(True, alpha=0.3)
     for idx in range(len(keys), nrow * ncol):
         axes[idx // ncol][idx % ncol].set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
+    for idx in range(max(0, len(keys) - ncol), len(keys)):  # the lowest panel of each column
+        axes[idx // ncol][idx % ncol].tick_params(labelbottom=True)
+        axes[idx // ncol][idx % ncol].set_xlabel("t [s]")
     fig.suptitle(f"{SCENARIOS[scenario].label}, {jr.job.condition.label}, run 0: "
                  "x-error $e_1$, the funnel ±ρ₁ (clipped to the plot) and ϱ (grey, right axis)")
     return _save(fig, path, dpi)

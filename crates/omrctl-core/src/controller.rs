@@ -214,8 +214,17 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let bound = funnel.at(input.t - t_0);
         let e = input.xi - input.xi_d;
         let e_dot = input.xi_dot - input.xi_d_dot;
-        let tr = if p.prescribed_performance {
-            funnel::transform(&bound, &e, &e_dot, &input.xi_d_ddot, p.lambda_s, p.x_max)
+        let funnel_tr =
+            funnel::transform(&bound, &e, &e_dot, &input.xi_d_ddot, p.lambda_s, p.x_max);
+        // Near the wall (with `recovery`): adaptation frozen. On or outside it: the plain
+        // surface and the sliding-mode term alone (D8).
+        let guarded = p.recovery && p.prescribed_performance;
+        let recovering = guarded && funnel_tr.violated;
+        let frozen = recovering
+            || (guarded
+                && (funnel_tr.x.amax() >= p.x_freeze || self.state.u_prev.amax() >= p.u_max));
+        let tr = if p.prescribed_performance && !recovering {
+            funnel_tr
         } else {
             funnel::transform_plain(&bound, &e, &e_dot, &input.xi_d_ddot, p.lambda_s)
         };
@@ -230,9 +239,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The new
         // state is built in a copy and committed only if everything is finite.
         let mut next = self.state;
-        if first {
-            // ŝ(0) = s(0): the prediction error starts at zero.
-            next.est.s_hat = tr.s;
+        if first || frozen {
+            // ŝ(0) = s(0): the prediction error starts at zero. While frozen, the
+            // estimates keep their values and ŝ follows the (clamped) funnel s, so that
+            // the composite terms restart from a zero prediction error.
+            next.est.s_hat = funnel_tr.s;
         } else {
             let gains = AdaptGains {
                 gamma_1: p.gamma_1,
@@ -257,7 +268,9 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
         let b_hat = y_a_t * est.theta_a_hat;
         let det = b_hat.determinant();
-        let (q, q_over_det) = if p.smooth_switch {
+        let (q, q_over_det) = if recovering {
+            (T::zero(), T::zero())
+        } else if p.smooth_switch {
             law::switch(det, p.w)
         } else {
             (T::one(), T::one() / det)
@@ -295,7 +308,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             eta_hat,
             dt,
             saturated,
-            funnel_violated: tr.violated,
+            funnel_violated: funnel_tr.violated,
         };
         next.u_prev = u;
         next.q_u_a_prev = u_a * kappa;

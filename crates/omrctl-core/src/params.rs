@@ -80,6 +80,21 @@ pub struct Params<T, F, const NB: usize> {
     /// `false`: the ablation `u = u_a` alone (ϱ ≡ 1), which divides by det(Y_aᵀϑ̂_a) and
     /// returns [`crate::StepError::Overflow`] at the singularity; for comparisons only.
     pub smooth_switch: bool,
+    /// `true` (default): guard the law near and outside the funnel wall, where
+    /// `G⁻¹ = 1/(ρ g)` explodes (`docs/derivation.md` §3, D8):
+    /// - the adaptation is frozen while some `|e_i|/ρ_i ≥ x_freeze` (its terms scale with
+    ///   `G⁻¹`; measured: a push drove ϑ̂_a from 0.8 to 3·10² within the last millisecond
+    ///   before the wall), and while the last voltage was at `u_max` (a saturated input
+    ///   would otherwise be fitted into the estimates);
+    /// - while some `|e_i| ≥ x_max ρ_i` the step recovers: plain surface `s = ė + λ_s e`
+    ///   and the sliding-mode term alone (ϱ = 0), whatever the estimates say.
+    ///
+    /// `false`: the clamped law throughout, which never recovered from a push out of the
+    /// funnel (the robot was driven tens of metres away).
+    pub recovery: bool,
+    /// x_freeze ∈ (0, 1]: with `recovery`, the adaptation is frozen while some
+    /// `|e_i|/ρ_i ≥ x_freeze`. Default 0.9 (the paper's runs stay below 0.82).
+    pub x_freeze: T,
     /// The fuzzy basis `Y_b`.
     pub fls: F,
     /// ϑ̂_a(0), 6×3. Paper: "randomly generated within [0, 0.2]".
@@ -120,6 +135,8 @@ impl<T: Real> PaperParams<T> {
             realisation: Realisation::Implicit,
             prescribed_performance: true,
             smooth_switch: true,
+            recovery: true,
+            x_freeze: c(0.9),
             fls: PerAxisFls::paper(),
             theta_a_hat_0: SMatrix::zeros(),
             theta_b_hat_0: SMatrix::zeros(),
@@ -156,6 +173,8 @@ impl<T: Real, F, const NB: usize> Params<T, F, NB> {
             realisation: self.realisation,
             prescribed_performance: self.prescribed_performance,
             smooth_switch: self.smooth_switch,
+            recovery: self.recovery,
+            x_freeze: self.x_freeze,
             fls,
             theta_a_hat_0: self.theta_a_hat_0,
             theta_b_hat_0,
@@ -265,6 +284,9 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Params<T, F, NB> {
         }
         if !self.x_max.is_finite() || self.x_max <= T::zero() || self.x_max >= T::one() {
             return Err(ParamError::new("x_max", "must lie in (0, 1)"));
+        }
+        if !self.x_freeze.is_finite() || self.x_freeze <= T::zero() || self.x_freeze > T::one() {
+            return Err(ParamError::new("x_freeze", "must lie in (0, 1]"));
         }
         for &x in self.theta_a_hat_0.iter() {
             bounded(x, "theta_a_hat_0")?;

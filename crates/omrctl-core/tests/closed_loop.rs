@@ -73,10 +73,13 @@ fn jittered_sampling_holds_the_funnel() {
 }
 
 /// Why the implicit realisation is the default: with faster adaptation (γ₁ = γ₂ = 5) forward
-/// Euler of (35)/(37) diverges at 1 kHz while the implicit update holds the funnel.
+/// Euler of (35)/(37) diverges at 1 kHz while the implicit update holds the funnel. The
+/// recovery guards are off here: they also rescue forward Euler (freezing on saturation),
+/// which would hide the difference between the two realisations.
 #[test]
 fn implicit_adaptation_tolerates_gains_that_break_forward_euler() {
     let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
+    p.recovery = false;
     p.gamma_1 = 5.0;
     p.gamma_2 = 5.0;
     let implicit = common::run_loop(p, 1000.0, 20.0);
@@ -100,10 +103,72 @@ fn ablations_are_selectable() {
     assert!(plain.all_finite && plain.errors == 0, "{plain:?}");
     let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
     p.smooth_switch = false;
+    p.recovery = false; // recovery sets ϱ = 0 outside the funnel, i.e. switches back
     let no_switch = common::run_loop(p, 1000.0, 20.0);
     // Measured: max |e|/ρ ≈ 656, the estimate's determinant crosses zero.
     assert!(
         no_switch.max_ratio > 1.0,
         "u_a alone held the funnel: {no_switch:?}"
+    );
+}
+
+/// A push out of the funnel (200 N along x for 0.2 s at t = 10 s, Case 1, 1 kHz): with
+/// `recovery` the error comes back inside and the tail is below ρ_∞; with the clamped
+/// law alone (`recovery = false`) the robot is driven away (measured: tens of metres).
+fn pushed(recovery: bool) -> (f64, f64, f64) {
+    use nalgebra::Vector3;
+    use omrctl_core::{Controller, Input};
+    let mut p = PaperParams::<f64>::paper(PaperCase::Case1);
+    p.recovery = recovery;
+    let mut c = Controller::new(p).unwrap();
+    let plant = common::Plant::default();
+    let (mut xi, mut xd) = (Vector3::new(0.1, 0.1, 0.1), Vector3::zeros());
+    let (mut left_at, mut back_at, mut tail) = (f64::NAN, f64::NAN, 0.0f64);
+    for k in 0..20_000 {
+        let t = k as f64 * 1e-3;
+        let (r, rd, rdd) = common::circle(t);
+        let o = c
+            .step(&Input {
+                t,
+                xi,
+                xi_dot: xd,
+                xi_d: r,
+                xi_d_dot: rd,
+                xi_d_ddot: rdd,
+            })
+            .unwrap();
+        let out = (0..3).any(|i| (xi[i] - r[i]).abs() >= o.rho[i]);
+        if out && left_at.is_nan() {
+            left_at = t;
+        }
+        if !out && !left_at.is_nan() && back_at.is_nan() {
+            back_at = t;
+        }
+        if t >= 15.0 {
+            tail = tail.max((xi - r).amax());
+        }
+        let d = if (10.0..10.2).contains(&t) {
+            Vector3::new(200.0, 0.0, 0.0)
+        } else {
+            Vector3::zeros()
+        };
+        plant.advance_forced(&mut xi, &mut xd, &o.u, 1e-3, &d);
+    }
+    (left_at, back_at - left_at, tail)
+}
+
+#[test]
+fn recovers_from_a_push_out_of_the_funnel() {
+    let (left, back_after, tail) = pushed(true);
+    assert!(
+        (10.0..10.3).contains(&left),
+        "the push must leave the funnel: left at {left}"
+    );
+    assert!(back_after < 3.0, "re-entered after {back_after} s");
+    assert!(tail < 0.05, "tail {tail}");
+    let (_, _, tail_clamped) = pushed(false);
+    assert!(
+        tail_clamped > 1.0,
+        "the clamped law alone recovered (tail {tail_clamped}): update the docs"
     );
 }

@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyTuple};
 
 /// Every field, in the order of the Rust struct (with `fls` flattened).
-pub const FIELDS: [&str; 25] = [
+pub const FIELDS: [&str; 27] = [
     "lambda_s",
     "k_s",
     "gamma_1",
@@ -31,6 +31,8 @@ pub const FIELDS: [&str; 25] = [
     "realisation",
     "prescribed_performance",
     "smooth_switch",
+    "recovery",
+    "x_freeze",
     "fls_position_centres",
     "fls_position_widths",
     "fls_velocity_centres",
@@ -95,6 +97,8 @@ impl PyParams {
                 .into_any(),
             "prescribed_performance" => flag(p.prescribed_performance),
             "smooth_switch" => flag(p.smooth_switch),
+            "recovery" => flag(p.recovery),
+            "x_freeze" => p.x_freeze.into_pyobject(py)?.into_any(),
             "fls_position_centres" => any(PyArray1::from_slice(py, &p.fls.position.centres)),
             "fls_position_widths" => any(PyArray1::from_slice(py, &p.fls.position.widths)),
             "fls_velocity_centres" => any(PyArray1::from_slice(py, &p.fls.velocity.centres)),
@@ -142,6 +146,8 @@ impl PyParams {
             "realisation" => p.realisation = parse_realisation(v)?,
             "prescribed_performance" => p.prescribed_performance = flag(v)?,
             "smooth_switch" => p.smooth_switch = flag(v)?,
+            "recovery" => p.recovery = flag(v)?,
+            "x_freeze" => p.x_freeze = scalar(v)?,
             "fls_position_centres" => {
                 p.fls.position.centres = vec_from_py::<f64, 5>(v, &what, false)?.into()
             }
@@ -302,15 +308,17 @@ impl PyParams {
             ("boundary_layer", p.boundary_layer),
             ("u_max", p.u_max),
             ("x_max", p.x_max),
+            ("x_freeze", p.x_freeze),
         ] {
             s += &format!("{n}={v:?}, ");
         }
         s += &format!("realisation='{}', ", realisation_name(p.realisation));
         let py_bool = |b: bool| if b { "True" } else { "False" };
         s += &format!(
-            "prescribed_performance={}, smooth_switch={}, ",
+            "prescribed_performance={}, smooth_switch={}, recovery={}, ",
             py_bool(p.prescribed_performance),
-            py_bool(p.smooth_switch)
+            py_bool(p.smooth_switch),
+            py_bool(p.recovery)
         );
         s += &format!(
             "fls_position_centres={}, fls_position_widths={}, ",
@@ -422,6 +430,18 @@ impl PyParams {
     #[getter]
     fn smooth_switch(&self) -> bool {
         self.p.smooth_switch
+    }
+    /// True (default): adaptation frozen near the funnel wall (|e|/ρ ≥ x_freeze) and while
+    /// the voltage is saturated; outside the funnel the plain surface and the sliding-mode
+    /// term alone bring the error back. False: the clamped law throughout.
+    #[getter]
+    fn recovery(&self) -> bool {
+        self.p.recovery
+    }
+    /// x_freeze in (0, 1]: with recovery, adaptation is frozen while some |e|/ρ ≥ x_freeze.
+    #[getter]
+    fn x_freeze(&self) -> f64 {
+        self.p.x_freeze
     }
     /// Centres of the five pose memberships (48).
     #[getter]

@@ -141,6 +141,8 @@ pub fn cast_params<T: Scalar>(p: &PaperParams<f64>) -> PaperParams<T> {
         realisation: p.realisation,
         prescribed_performance: p.prescribed_performance,
         smooth_switch: p.smooth_switch,
+        recovery: p.recovery,
+        x_freeze: f(p.x_freeze),
         fls: omrctl_core::PerAxisFls {
             position: omrctl_core::MembershipSet {
                 centres: p.fls.position.centres.map(f),

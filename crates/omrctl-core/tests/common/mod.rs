@@ -46,28 +46,51 @@ impl Plant {
         xi_dot: &Vector3<f64>,
         u: &Vector3<f64>,
     ) -> Vector3<f64> {
+        self.accel_forced(xi, xi_dot, u, &Vector3::zeros())
+    }
+
+    /// As [`Plant::accel`] with an external world-frame force/torque `d` added to (11).
+    pub fn accel_forced(
+        &self,
+        xi: &Vector3<f64>,
+        xi_dot: &Vector3<f64>,
+        u: &Vector3<f64>,
+        d: &Vector3<f64>,
+    ) -> Vector3<f64> {
         let h = h_matrix(xi[2], self.l);
         let ia = Matrix3::from_diagonal(&Vector3::from(self.a));
         let ib = Matrix3::from_diagonal(&Vector3::from(self.b));
-        let f = h.transpose() * ia * u / self.r + h_paper(xi, xi_dot)
+        let f = d + h.transpose() * ia * u / self.r + h_paper(xi, xi_dot)
             - h.transpose() * ib * h * xi_dot / (self.r * self.r);
         Vector3::new(f[0] / self.m, f[1] / self.m, f[2] / self.j)
     }
 
     /// Advances (ξ, ξ̇) by `dt` with `u` held, RK4 with steps of at most 1 ms.
     pub fn advance(&self, xi: &mut Vector3<f64>, xd: &mut Vector3<f64>, u: &Vector3<f64>, dt: f64) {
+        self.advance_forced(xi, xd, u, dt, &Vector3::zeros())
+    }
+
+    /// As [`Plant::advance`] with a constant external force `d` over the interval.
+    pub fn advance_forced(
+        &self,
+        xi: &mut Vector3<f64>,
+        xd: &mut Vector3<f64>,
+        u: &Vector3<f64>,
+        dt: f64,
+        d: &Vector3<f64>,
+    ) {
         let n = (dt / 1e-3).ceil().max(1.0) as usize;
         let h = dt / n as f64;
         for _ in 0..n {
             let (x0, v0) = (*xi, *xd);
             let k1x = v0;
-            let k1v = self.accel(&x0, &v0, u);
+            let k1v = self.accel_forced(&x0, &v0, u, d);
             let k2x = v0 + k1v * (h / 2.0);
-            let k2v = self.accel(&(x0 + k1x * (h / 2.0)), &k2x, u);
+            let k2v = self.accel_forced(&(x0 + k1x * (h / 2.0)), &k2x, u, d);
             let k3x = v0 + k2v * (h / 2.0);
-            let k3v = self.accel(&(x0 + k2x * (h / 2.0)), &k3x, u);
+            let k3v = self.accel_forced(&(x0 + k2x * (h / 2.0)), &k3x, u, d);
             let k4x = v0 + k3v * h;
-            let k4v = self.accel(&(x0 + k3x * h), &k4x, u);
+            let k4v = self.accel_forced(&(x0 + k3x * h), &k4x, u, d);
             *xi = x0 + (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
             *xd = v0 + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
         }
