@@ -13,15 +13,20 @@ fn main() {
         ("forward Euler, b_max=8, u_max=12", |p| {
             p.realisation = Realisation::ForwardEuler
         }),
-        ("implicit, paper SMC gain (b_max=inf)", |p| {
-            p.b_max = f64::INFINITY
-        }),
-        ("literal (FE, b_max=inf, u_max=inf, phi=0)", |p| {
-            p.realisation = Realisation::ForwardEuler;
+        ("implicit, paper SMC gain (b_max=inf), no recovery", |p| {
             p.b_max = f64::INFINITY;
-            p.u_max = f64::INFINITY;
-            p.boundary_layer = 0.0;
+            p.recovery = false;
         }),
+        (
+            "literal (FE, b_max=inf, u_max=inf, phi=0, no recovery)",
+            |p| {
+                p.recovery = false;
+                p.realisation = Realisation::ForwardEuler;
+                p.b_max = f64::INFINITY;
+                p.u_max = f64::INFINITY;
+                p.boundary_layer = 0.0;
+            },
+        ),
     ];
     println!("| variant | case | rate | max e/rho | tail max e | max u | sat share | rho>0.5 share | finite |");
     println!("|---|---|---|---|---|---|---|---|---|");
@@ -46,7 +51,7 @@ fn main() {
     }
 
     println!();
-    println!("Adaptation-gain margin (gamma_1 = gamma_2 = g), default otherwise:");
+    println!("Adaptation-gain margin (gamma_1 = gamma_2 = g), recovery off, default otherwise:");
     println!();
     println!("| g | realisation | case | rate | max e/rho | finite |");
     println!("|---|---|---|---|---|---|");
@@ -56,6 +61,7 @@ fn main() {
                 for rate in [200.0, 1000.0] {
                     let mut p = PaperParams::<f64>::paper(case);
                     p.realisation = re;
+                    p.recovery = false;
                     p.gamma_1 = g;
                     p.gamma_2 = g;
                     let r = common::run_loop(p, rate, 20.0);
