@@ -258,7 +258,9 @@ fn huge_finite_inputs_overflow_without_changing_the_state() {
     step(&mut c, &circle_input(0)).unwrap();
     let before = snap(&c);
     let mut i = circle_input(1);
-    i.xi_d_ddot = [3e38, -3e38, 3e38];
+    // ẋ = ė/ρ overflows f32 (a huge ξ̈_d alone no longer does: the recovery guard's
+    // sliding-mode term stays finite with it).
+    i.xi_dot = [3e38, -3e38, 3e38];
     assert_eq!(step(&mut c, &i).err(), Some(OMRCTL_ERR_OVERFLOW));
     assert!(!field(&c).is_empty());
     assert_eq!(index(&c), -1);
