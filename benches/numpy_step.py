@@ -65,7 +65,7 @@ class _Gains:
         d = params.to_dict()
         for name in (
             "lambda_s", "k_s", "gamma_1", "gamma_2", "sigma_1", "g_o", "b_max", "w",
-            "beta", "l", "boundary_layer", "u_max", "x_max",
+            "beta", "l", "boundary_layer", "u_max", "x_max", "x_freeze",
         ):
             setattr(self, name, float(d[name]))
         self.rho_0 = np.asarray(d["rho_0"], dtype=np.float64)
@@ -80,6 +80,7 @@ class _Gains:
         self.implicit = d["realisation"] == "implicit"
         self.prescribed_performance = bool(d["prescribed_performance"])
         self.smooth_switch = bool(d["smooth_switch"])
+        self.recovery = bool(d["recovery"])
 
 
 def _normalised(x: F64, centres: F64, widths: F64) -> F64:
@@ -206,20 +207,28 @@ class NumpyController:
         e = xi - xi_d
         e_dot = xi_dot - xi_d_dot
         lam = p.lambda_s
-        if p.prescribed_performance:
-            x = e / rho
-            over = np.abs(x) >= p.x_max
-            violated = bool(over.any())
-            x = np.where(over, np.where(x > 0.0, p.x_max, -p.x_max), x)
-            x_dot = e_dot / rho - e * rho_dot / (rho * rho)
-            g = 1.0 - x * x
+        # The funnel transform is always evaluated: it gives the violation flag, and ŝ
+        # follows its s while the adaptation is frozen.
+        x = e / rho
+        over = np.abs(x) >= p.x_max
+        violated = bool(over.any())
+        x = np.where(over, np.where(x > 0.0, p.x_max, -p.x_max), x)
+        x_dot = e_dot / rho - e * rho_dot / (rho * rho)
+        g = 1.0 - x * x
+        s_funnel = x_dot / g + lam * np.arctanh(x)
+        # Recovery guard (D8): frozen near the wall or after a saturated voltage; on or
+        # outside the wall, the plain surface and the sliding-mode term alone.
+        guarded = p.recovery and p.prescribed_performance
+        recovering = guarded and violated
+        frozen = recovering or (guarded and (float(np.abs(x).max()) >= p.x_freeze
+                                             or float(np.abs(self.u_prev).max()) >= p.u_max))
+        if p.prescribed_performance and not recovering:
             eps = np.arctanh(x)
-            s = x_dot / g + lam * eps
+            s = s_funnel
             big_g = rho * g
             psi = (-xi_d_ddot + rho * (2.0 * x * x_dot * x_dot / g + lam * x_dot)
                    - 2.0 * x_dot * rho_dot - x * rho_ddot)
         else:
-            violated = bool((np.abs(e) >= rho).any())
             eps = e
             s = e_dot + e * lam
             big_g = np.ones(3)
@@ -242,8 +251,8 @@ class NumpyController:
         # Adaptation over the interval just ended (35), (37).
         th_a, th_b, s_hat = self.theta_a_hat, self.theta_b_hat, self.s_hat
         u_prev, q_u_a = self.u_prev, self.q_u_a_prev
-        if first:
-            s_hat = s.copy()
+        if first or frozen:
+            s_hat = s_funnel.copy()
         elif p.implicit:
             h = dt
             c = 1.0 / (1.0 + h * p.gamma_1 * p.sigma_1)
@@ -277,7 +286,9 @@ class NumpyController:
         # The control (30)-(32) with the updated estimates.
         b_hat = y_a_t @ th_a
         det = float(_det3(b_hat))
-        if p.smooth_switch:
+        if recovering:
+            q, q_over_det = 0.0, 0.0
+        elif p.smooth_switch:
             z = det / p.w
             q = -math.expm1(-(z * z))
             q_over_det = 0.0 if det == 0.0 or not math.isfinite(q) else q / det
@@ -301,7 +312,10 @@ class NumpyController:
         peak = float(np.abs(u).max())
         if peak > p.u_max:
             kappa = p.u_max / peak
+            i = int(np.argmax(np.abs(u)))
+            sign = -1.0 if u[i] < 0.0 else 1.0
             u = np.clip(u * kappa, -p.u_max, p.u_max)
+            u[i] = sign * p.u_max  # the peak wheel at the limit exactly, as the core
             saturated = True
         else:
             kappa = 1.0
@@ -336,6 +350,7 @@ class NumpyBank:
     def __init__(self, params: Any, n: int) -> None:
         self.p = _Gains(params)
         if not self.p.implicit or not (self.p.prescribed_performance and self.p.smooth_switch):
+            # (the recovery guard, on or off, is implemented)
             raise NotImplementedError("NumpyBank implements the default law only")
         self.n = int(n)
         p = self.p
@@ -380,10 +395,20 @@ class NumpyBank:
         x_dot = e_dot / rho - e * rho_dot / (rho * rho)
         g = 1.0 - x * x
         eps = np.arctanh(x)
-        s = x_dot / g + lam * eps
+        s_funnel = x_dot / g + lam * eps
+        s = s_funnel
         big_g = rho * g
         psi = (-xi_d_ddot + rho * (2.0 * x * x_dot * x_dot / g + lam * x_dot)
                - 2.0 * x_dot * rho_dot - x * rho_ddot)
+        # Recovery guard (D8), row by row: see Controller.step above.
+        recovering = violated & p.recovery
+        frozen = recovering | (p.recovery & ((np.abs(x).max(axis=1) >= p.x_freeze)
+                                             | (np.abs(self.u_prev).max(axis=1) >= p.u_max)))
+        rc = recovering[:, None]
+        eps = np.where(rc, e, eps)
+        s = np.where(rc, e_dot + e * lam, s)
+        big_g = np.where(rc, 1.0, big_g)
+        psi = np.where(rc, e_dot * lam - xi_d_ddot, psi)
         g_inv = 1.0 / big_g
 
         sn, cs = np.sin(xi[:, 2]), np.cos(xi[:, 2])
@@ -424,9 +449,10 @@ class NumpyBank:
         gsh = g_inv * s_hat
         th_a = bar_a - np.einsum("nij,ni->nj", y_a_t, gsh)[:, :, None] * (u_prev * kap[:, None])[:, None, :]
         th_b = bar_b - y_b[:, :, None] * (gsh * kap[:, None])[:, None, :]
-        th_a = np.where(first[:, None, None], self.theta_a_hat, th_a)
-        th_b = np.where(first[:, None, None], self.theta_b_hat, th_b)
-        s_hat = np.where(first[:, None], s, s_hat)
+        keep = first | frozen
+        th_a = np.where(keep[:, None, None], self.theta_a_hat, th_a)
+        th_b = np.where(keep[:, None, None], self.theta_b_hat, th_b)
+        s_hat = np.where(keep[:, None], s_funnel, s_hat)
 
         b_hat = np.einsum("nij,njk->nik", y_a_t, th_a)
         det = _det3(b_hat)
@@ -434,6 +460,8 @@ class NumpyBank:
         q = -np.expm1(-(z * z))
         with np.errstate(divide="ignore", invalid="ignore"):
             q_over_det = np.where((det == 0.0) | ~np.isfinite(q), 0.0, q / det)
+        q = np.where(recovering, 0.0, q)
+        q_over_det = np.where(recovering, 0.0, q_over_det)
         eta_hat = np.einsum("nbi,nb->ni", th_b, y_b)
         eta_psi = eta_hat + psi
         v = big_g * s * p.k_s + eta_psi
@@ -454,7 +482,11 @@ class NumpyBank:
         saturated = peak > p.u_max
         with np.errstate(divide="ignore", invalid="ignore"):
             kappa = np.where(saturated, p.u_max / peak, 1.0)
-        u = np.where(saturated[:, None], np.clip(u * kappa[:, None], -p.u_max, p.u_max), u)
+        limited = np.clip(u * kappa[:, None], -p.u_max, p.u_max)
+        imax = np.argmax(np.abs(u), axis=1)
+        rows = np.arange(n)
+        limited[rows, imax] = np.where(u[rows, imax] < 0.0, -p.u_max, p.u_max)
+        u = np.where(saturated[:, None], limited, u)
 
         out = NumpyOutput(u=u, u_a=u_a, u_s=u_s, switch=q, s=s, eps=eps, e=e, rho=rho,
                           det=det, s_hat=s_hat, eta_hat=eta_hat, dt=dt,

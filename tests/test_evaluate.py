@@ -107,13 +107,8 @@ def test_batch_loop_reproduces_simulate_and_compute_metrics() -> None:
                 "switch_share": m.switch_share,
                 "success": float(m.funnel_held),
             }
-            # The two plants (numpy bank, scalar floats) round differently. The shipped
-            # controller's recovery guard freezes the adaptation while the voltage is
-            # saturated, a threshold that turns a 1e-12 plant difference into ~4e-7 m
-            # over 3 s (measured); the PID has no such threshold and agrees to 1e-9.
-            rel = 1e-4 if key == "shipped" else 1e-9
             for k, v in want.items():
-                assert got[k] == pytest.approx(v, rel=rel, abs=1e-9), (key, i, k)
+                assert got[k] == pytest.approx(v, rel=1e-9, abs=1e-12), (key, i, k)
 
 
 def test_draws_start_strictly_inside_the_funnel_and_repeat() -> None:

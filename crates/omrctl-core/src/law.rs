@@ -108,14 +108,21 @@ pub fn sampled_gain_cap<T: Real>(dt: T, b_max: T, g_inv: &Vector3<T>) -> T {
 /// Scales `u` uniformly so that no wheel voltage exceeds `u_max` (direction preserved).
 /// Returns the limited voltage, the scale `κ ∈ (0, 1]` and whether the limit acted.
 ///
-/// `peak · (u_max/peak)` can round one ulp above `u_max`, so the scaled components are
-/// also clamped to `[−u_max, u_max]`; that changes them by at most one ulp.
+/// `peak · (u_max/peak)` can round one ulp above or below `u_max`, so the scaled
+/// components are clamped to `[−u_max, u_max]` and the peak one is set to `±u_max`;
+/// that changes them by at most one ulp.
 #[inline]
 pub fn saturate<T: Real>(u: &Vector3<T>, u_max: T) -> (Vector3<T>, T, bool) {
     let peak = u.amax();
     if peak > u_max {
         let kappa = u_max / peak;
-        let limited = (u * kappa).map(|x| x.clamp(-u_max, u_max));
+        let mut limited = (u * kappa).map(|x| x.clamp(-u_max, u_max));
+        // The peak wheel is at the limit exactly (not one ulp below), so that "the last
+        // voltage was saturated" can be read off `|u| = u_max` (the recovery guard).
+        let i = u.iamax();
+        if let Some(x) = limited.get_mut(i) {
+            *x = if u[i] < T::zero() { -u_max } else { u_max };
+        }
         (limited, kappa, true)
     } else {
         (*u, T::one(), false)
@@ -207,6 +214,9 @@ mod tests {
             over += (saturate(&u32, 12.0f32).0.amax() > 12.0) as usize;
         }
         assert!(raw_over > 0);
+        // The peak wheel sits at the limit exactly.
+        let (v, _, _) = saturate(&Vector3::new(-30.0, 7.0, 29.999), 12.0);
+        assert_eq!(v[0], -12.0);
         assert_eq!(over, 0);
     }
 }
