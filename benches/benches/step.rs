@@ -11,7 +11,7 @@ use std::time::Duration;
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput};
 use nalgebra::{SVector, Vector3};
-use omrctl_benches::{full_grid_params, Replay};
+use omrctl_benches::{full_grid_params, per_axis_135_params, Replay};
 use omrctl_core::{FuzzyBasis, PaperCase, PaperParams, PerAxisFls, Real};
 
 /// Recorded steady state: 10 s of closed loop (ρ = 0.053, ρ_∞ = 0.05), then 4096 steps
@@ -39,6 +39,14 @@ fn step_f64(c: &mut Criterion) {
 
 fn step_f32(c: &mut Criterion) {
     step::<f32>(c, "f32_45_rules");
+}
+
+fn step_135(c: &mut Criterion) {
+    let mut r = Replay::new(per_axis_135_params(), WARM_S, N_REC);
+    let mut g = c.benchmark_group("step");
+    short(&mut g);
+    g.bench_function("f64_135_rules", |b| b.iter(|| black_box(r.step())));
+    g.finish();
 }
 
 fn step_full_grid(c: &mut Criterion) {
@@ -143,6 +151,7 @@ criterion_group!(
     benches,
     step_f64,
     step_f32,
+    step_135,
     basis_f64,
     basis_f32,
     step_full_grid,

@@ -98,6 +98,20 @@ pub fn circle(t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
 /// The full six-input grid FLS of ERRATA item 9 (b): 3375 rules.
 pub type FullGridParams = Params<f64, FullGridFls<f64, 5, 3>, 3375>;
 
+/// The 135-rule scaling point: the per-axis reading (a) with 9 pose and 5 velocity
+/// memberships spread evenly over Section 4's region (47) (pose ±0.6, velocity ±0.5),
+/// widths 1.5× their spacing as in (48).
+pub fn per_axis_135_params() -> Params<f64, omrctl_core::PerAxisFls<f64, 9, 5>, 135> {
+    use omrctl_core::{MembershipSet, PerAxisFls};
+    let fls = PerAxisFls {
+        position: MembershipSet::<f64, 9>::uniform(-0.6, 0.15, 0.225),
+        velocity: MembershipSet::<f64, 5>::uniform(-0.5, 0.25, 0.375),
+    };
+    PaperParams::<f64>::paper(PaperCase::Case1)
+        .with_fls(fls, nalgebra::SMatrix::zeros())
+        .with_random_estimates(omrctl_core::PAPER_SEED, 0.0, 0.2)
+}
+
 /// Section 4 (Case 1) with the full 3375-rule grid instead of the per-axis FLS, initial
 /// estimates drawn from `U[0, 0.2)` with the paper's seed as for the default controller.
 pub fn full_grid_params() -> FullGridParams {
