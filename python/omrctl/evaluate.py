@@ -1506,6 +1506,26 @@ def _tie_split(r: FloatArray, tol: float = 1e-6) -> tuple[float, float, float]:
     return 100.0 * up, 100.0 * (1.0 - up - down), 100.0 * down
 
 
+def _success_gaps(ev: Evaluation, a: str, b: str, points: float = 5.0) -> tuple[list[str], list[str]]:
+    """Jobs (main and sweep) where controller a held the funnel at least ``points``
+    percentage points more often than b, and the reverse, as 'job: a % vs b %'."""
+    fav_a, fav_b = [], []
+    for jr in ev.results:
+        if a not in jr.runs or b not in jr.runs or jr.job.group == "push":
+            continue
+        sa = 100.0 * float(jr.runs[a].metrics["success"].mean())
+        sb = 100.0 * float(jr.runs[b].metrics["success"].mean())
+        where = f"{SCENARIOS[jr.job.scenario].label}, {jr.job.condition.label}"
+        if jr.job.group == "sweep":
+            where += f", {jr.job.rate_hz:g} Hz"
+        cell = f"{where}: {sa:.0f} % vs {sb:.0f} %"
+        if sa >= sb + points:
+            fav_a.append(cell)
+        elif sb >= sa + points:
+            fav_b.append(cell)
+    return fav_a, fav_b
+
+
 def _claims(ev: Evaluation) -> str:
     und = _main_jobs(ev, undisturbed=True)
     dis = _main_jobs(ev, undisturbed=False)
@@ -1561,31 +1581,52 @@ def _claims(ev: Evaluation) -> str:
     sh = _pooled(every, "shipped")
     nc = _pooled(every, "no_composite")
     mi, mt = _median(r_iae), _median(r_tail)
+    fav_sh, fav_nc = _success_gaps(ev, "shipped", "no_composite")
     if math.isnan(mi):
         verdict = "**Not measured**"
     elif mi > 1.05 or mt > 1.05:
         verdict = "**Supported**"
     elif mi < 0.95 or mt < 0.95:
         verdict = "**Contradicted**"
+    elif fav_sh and fav_nc:
+        verdict = ("**Not supported as stated**: tracking is the same, and the funnel is held more often "
+                   "with the composite update in some conditions and less often in others")
+    elif fav_sh:
+        verdict = ("**Partly supported**: tracking is the same, but the composite update holds the funnel "
+                   "more often where the two differ")
+    elif fav_nc:
+        verdict = ("**Not supported**: tracking is the same, and where the funnel is lost, the composite "
+                   "update loses it more often")
     else:
         verdict = "**Not supported: no measurable difference**"
     up, tie, down = _tie_split(r_iae)
-    per = []
-    for jr in every:
-        if "no_composite" in jr.runs:
-            per.append(f"{jr.job.scenario}/{jr.job.condition.key} "
-                       f"{_r(_median(_paired(jr.runs['no_composite'], jr.runs['shipped'], 'iae')))}")
     share = _median(_pooled_metric(und, "shipped", "switch_share"))
+    noise_jobs = [jr for jr in dis if jr.job.condition.key == "noise"]
+    noisy = ""
+    if noise_jobs:
+        q_sh = _median(_pooled_metric(noise_jobs, "shipped", "switch_share"))
+        q_nc = _median(_pooled_metric(noise_jobs, "no_composite", "switch_share"))
+        noisy = (" Under sensor noise the two differ in who is in charge: ϱ > 0.5 for a median "
+                 f"{_fmt(q_sh, 2)} of the time with the composite update and {_fmt(q_nc, 2)} with γ₂ = 0. "
+                 "The composite term, fed by the noisy prediction error, is what lifts det B̂ past w, "
+                 "and the hand-over to u_a that follows is not always safe.")
+    gaps = ""
+    if fav_sh:
+        gaps += " The composite update held it more often in " + "; ".join(fav_sh) + "."
+    if fav_nc:
+        gaps += " γ₂ = 0 held it more often in " + "; ".join(fav_nc) + "."
     out.append(
         f"**(ii) The composite (SPM) update tracks better than the plain Lyapunov update.** {verdict}. "
         f"Over the {r_iae.size} nominal-rate Monte Carlo runs that both variants completed, the ratio "
         f"IAE(γ₂ = 0) / IAE(shipped) has median {_r(mi)}, and the tail-error ratio has median {_r(mt)}. "
         f"The composite update gave the lower IAE in {_fmt(up, 3)} % of the pairs and the higher in "
-        f"{_fmt(down, 3)} %; {_fmt(tie, 3)} % were equal to 10⁻⁶. Funnel held: shipped {_pct(sh[0], sh[2])}, "
-        f"γ₂ = 0 {_pct(nc[0], nc[2])}. Median ratio per job: " + "; ".join(per) + ". The reason is "
-        "in (iii): the update law only changes u through the adaptive share ϱ·u_a, and ϱ > 0.5 for a "
-        f"median {_fmt(share, 2)} of the time in the undisturbed runs. Where the estimates are not "
-        "used, how they are updated cannot matter.")
+        f"{_fmt(down, 3)} %; {_fmt(tie, 3)} % were equal to 10⁻⁶. Overall, the funnel was held by shipped "
+        f"in {_pct(sh[0], sh[2])} and by γ₂ = 0 in {_pct(nc[0], nc[2])} of the runs. Job by job, "
+        "counting differences of 5 points or more." + (gaps or " There were none.") + " Why tracking is "
+        "the same: the "
+        "update law only changes u through the adaptive share ϱ·u_a, and ϱ > 0.5 for a median "
+        f"{_fmt(share, 2)} of the time in the undisturbed runs. Where the estimates are not used, how "
+        "they are updated cannot matter." + noisy)
 
     # (iii) ----------------------------------------------------------------
     ns = _pooled(every, "no_switch")
@@ -1599,6 +1640,8 @@ def _claims(ev: Evaluation) -> str:
     errs = Counter(e for jr in every if "no_switch" in jr.runs for e in jr.runs["no_switch"].errors if e)
     chat_ns = _median(_pooled_metric(und, "no_switch", "chatter"))
     chat_sh = _median(_pooled_metric(und, "shipped", "chatter"))
+    tail_ns = _median(_pooled_metric(und, "no_switch", "tail_max_e"))
+    tail_sh = _median(_pooled_metric(und, "shipped", "tail_max_e"))
     if nsu[2] and nsu[0] < shu[0]:
         verdict = "**Supported**"
     elif nsu[2]:
@@ -1619,7 +1662,10 @@ def _claims(ev: Evaluation) -> str:
     if share < 0.5:
         text += ("So in the undisturbed runs the shipped controller is mostly the sliding-mode "
                  "controller. The paper describes the adaptive law leading first and then handing over; "
-                 "that order is not what happens.")
+                 "that order is not what happens. ")
+    text += ("The price shows in the runs where u_a alone survives: its median tail error is "
+             f"{_fmt(tail_ns)}, against {_fmt(tail_sh)} for the shipped controller. When the adaptive "
+             "law works it tracks far better, and the switch keeps it out of the loop.")
     out.append(text)
 
     # (iv) -----------------------------------------------------------------
@@ -1643,13 +1689,21 @@ def _claims(ev: Evaluation) -> str:
         "contributes, and how far the regressor-free design is from one that knows the model. With a "
         "constant basis (all membership centres at 0, so η̂ is only an adaptive bias), the paired ratio "
         f"IAE(constant) / IAE(fuzzy) has median {_r(r_fz)}, and the tail-error ratio {_r(r_fz_tail)}. The "
-        f"constant basis held the funnel in {_pct(fz[0], fz[2])} of the runs. The unknown term h is small "
-        f"on these trajectories. Computed torque that ignores h has {_r(r_eta)}× the IAE of computed torque "
+        f"constant basis held the funnel in {_pct(fz[0], fz[2])} of the runs. The unknown term h matters "
+        f"little on these trajectories. Computed torque that ignores h has {_r(r_eta)}× the IAE of computed torque "
         f"with the true h, and a median tail error of {_fmt(tail_ct_no)} against {_fmt(tail_ct)}, both far "
         f"inside ρ∞. The regressor-free shipped controller has {_r(r_ct)}× the IAE of computed torque with "
         "the true model. The gap comes from its gains and its sliding-mode branch, not from the missing "
         "regressor.")
     return "\n\n".join(out)
+
+
+def _back_times(cr: ControllerRuns) -> FloatArray:
+    """Re-entry times of the completed runs that left the funnel and came back."""
+    m = cr.metrics
+    ok = (m["completed"] > 0.5) & (m["left_funnel"] > 0.5) & np.isfinite(m["recovery"])
+    out: FloatArray = m["recovery"][ok]
+    return out
 
 
 def _breaks(ev: Evaluation) -> str:
@@ -1662,9 +1716,18 @@ def _breaks(ev: Evaluation) -> str:
             continue
         fails = [f"{j.job.rate_hz:g} Hz ({_pct(int(j.runs['shipped'].metrics['success'].sum()), j.job.n_runs)} held)"
                  for j in jobs if j.runs["shipped"].metrics["success"].mean() < 1.0]
-        lines.append(f"- **Control rate**, {SCENARIOS[sc].label}: " + (
-            "held the funnel in every run at every rate tested."
-            if not fails else "funnel lost in some runs at " + ", ".join(fails) + "."))
+        lo, hi = jobs[0], jobs[-1]
+
+        def tail(j: JobResult, key: str) -> str:
+            return _fmt(_med(summarise(j.runs[key]), "tail_max_e"))
+
+        lines.append(
+            f"- **Control rate**, {SCENARIOS[sc].label}: "
+            + ("held the funnel in every run at every rate tested. " if not fails
+               else "funnel lost in some runs at " + ", ".join(fails) + ". ")
+            + f"The median tail error goes from {tail(lo, 'shipped')} at {lo.job.rate_hz:g} Hz to "
+            f"{tail(hi, 'shipped')} at {hi.job.rate_hz:g} Hz (the PID's: {tail(lo, 'pid')} to "
+            f"{tail(hi, 'pid')}).")
     pushes = ev.pushes()
     if pushes:
         held = [_push_force(j.job) for j in pushes if j.runs["shipped"].metrics["success"].mean() >= 1.0]
@@ -1672,18 +1735,17 @@ def _breaks(ev: Evaluation) -> str:
         pm = [summarise(j.runs["pid"]) for j in pushes]
         left, back = sum(x["left_funnel"] for x in sm), sum(x["re_entered"] for x in sm)
         failed = sum(x["runs"] - x["completed"] for x in sm)
+        t_sh = _median(np.concatenate([_back_times(j.runs["shipped"]) for j in pushes]))
+        t_pid = _median(np.concatenate([_back_times(j.runs["pid"]) for j in pushes]))
         lines.append(
             "- **Pushes** (Case 1 circle, ±30 % plant): "
             + (f"every run held the funnel up to {_fmt(max(held))} N. " if held else "")
             + f"Over all push forces, {left} completed runs left the funnel and {back} of them came back "
-            f"inside; {failed} more failed outright. The PID came back in "
-            f"{sum(x['re_entered'] for x in pm)} of the {sum(x['left_funnel'] for x in pm)} runs in which it "
-            "left." + (" In the runs that stayed out, this is what happens at the wall (push traces below, "
-            "ϱ in grey): as |e_i| → ρ_i the clamped "
-            "transform makes G⁻¹ ≈ 1/(ρ_i (1 − x_max²)), about 10⁴. The adaptation is driven by G⁻¹s, so "
-            "it throws ϑ̂_a far away within a few steps and |det B̂| jumps past w. ϱ → 1 then switches "
-            "off the sliding-mode term that had been holding the error, and hands the loop to "
-            "u_a = −B̂⁻¹v built from meaningless estimates. Nothing brings ϱ back down." if back < left else ""))
+            f"inside (median re-entry {_fmt(t_sh)} s after the push began); {failed} more failed outright. "
+            f"The PID came back in {sum(x['re_entered'] for x in pm)} of the "
+            f"{sum(x['left_funnel'] for x in pm)} runs in which it left (median {_fmt(t_pid)} s). Coming back "
+            "is the work of the recovery guard (docs/derivation.md, D8); the literal and no-switch variants "
+            "run without it.")
     noise = [jr for jr in _main_jobs(ev, undisturbed=False) if jr.job.condition.key == "noise"]
     if noise:
         q_noise = _median(_pooled_metric(noise, "shipped", "switch_share"))
