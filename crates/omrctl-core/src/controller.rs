@@ -281,7 +281,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let u_a = law::adaptive_share(&b_hat, &v, q_over_det);
         let h = h_from(&angles, p.l);
         let cap = law::sampled_gain_cap(dt, p.b_max, &g_inv);
-        let (u_s, _) = law::sliding_term(
+        let u_s = law::sliding_term(
             &h,
             &g_inv,
             &tr.s,

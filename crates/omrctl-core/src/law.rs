@@ -58,7 +58,7 @@ pub fn adjugate<T: Real>(a: &Matrix3<T>) -> Matrix3<T> {
 ///
 /// `φ = boundary_layer`; with `φ = 0` this is the literal sign-function form of (31)
 /// (`s/|s|`, taken as 0 at `s = 0`). `K` is then limited to `gain_cap` (the sampled-data
-/// limit of `docs/derivation.md` §4; `+∞` leaves the paper's gain). Returns `(u_s, K)`.
+/// limit of `docs/derivation.md` §4; `+∞` leaves the paper's gain).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn sliding_term<T: Real>(
@@ -70,7 +70,7 @@ pub fn sliding_term<T: Real>(
     g_o: T,
     boundary_layer: T,
     gain_cap: T,
-) -> (Vector3<T>, T) {
+) -> Vector3<T> {
     let robust = g_inv.component_mul(eta_hat_plus_psi).norm();
     let ns = s.norm();
     let den = if ns > boundary_layer {
@@ -87,7 +87,7 @@ pub fn sliding_term<T: Real>(
     if k > gain_cap {
         k = gain_cap;
     }
-    (-(h * g_inv.component_mul(s)) * k, k)
+    -(h * g_inv.component_mul(s)) * k
 }
 
 /// The sampled-data gain limit of the sliding-mode term (`docs/derivation.md` §4):
