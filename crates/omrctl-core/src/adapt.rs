@@ -16,8 +16,8 @@
 //! `Y_a`, `Y_b`) are those of the new sample and the voltage `u` is the one held over
 //! the interval (zero-order hold).
 
-use crate::scalar::Real;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use crate::scalar::{c, Real};
+use nalgebra::{SMatrix, SVector, Vector3};
 
 /// How the continuous adaptation laws are turned into a discrete update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -61,8 +61,14 @@ pub struct AdaptGains<'a, T> {
 }
 
 /// The signals of one sampling interval.
+///
+/// The fuzzy basis enters only through two numbers per step: the FLS output at the old
+/// weights, `ϑ̂_bᵀY_b`, and `|Y_b|²`. Every ϑ̂_b update of both realisations is a
+/// rank-one update `ϑ̂_b⁺ = c ϑ̂_b + Y_b wᵀ` ([`RankOne`]), so `ϑ̂_b⁺ᵀY_b = c ϑ̂_bᵀY_b +
+/// |Y_b|² w` follows in closed form, and the NB×3 matrix is read once ([`fls_output`])
+/// and written once ([`RankOne::apply`]) per step.
 #[derive(Clone, Copy, Debug)]
-pub struct Signals<'a, T, const NB: usize> {
+pub struct Signals<'a, T> {
     /// Interval length `h` (s).
     pub dt: T,
     /// Diagonal of `G⁻¹`.
@@ -73,32 +79,109 @@ pub struct Signals<'a, T, const NB: usize> {
     pub psi: Vector3<T>,
     /// `Y_aᵀ` at the new sample.
     pub y_a_t: &'a SMatrix<T, 3, 6>,
-    /// `Y_b` at the new sample.
-    pub y_b: &'a SVector<T, NB>,
+    /// `l`, the wheel distance of `Y_aᵀ` (its third row is `[0, 0, 0, l, l, l]`).
+    pub l: T,
+    /// `ϑ̂_bᵀY_b` at the old weights and the new sample.
+    pub fls: Vector3<T>,
+    /// `|Y_b|²` at the new sample.
+    pub y_b_sq: T,
     /// Voltage applied over the interval.
     pub u: Vector3<T>,
     /// The adaptive share `ϱ u_a` of that voltage (after the voltage limit's scaling).
     pub q_u_a: Vector3<T>,
 }
 
-/// One adaptation step: advances `est` to the end of the interval, in place.
-///
-/// In place, because `ϑ̂_b` is the largest part of the state (NB×3): the step must not
-/// copy it around (on a Cortex-M4F every copy is stack).
+/// The update of the FLS weights one step computed: `ϑ̂_b⁺ = scale · ϑ̂_b + Y_b wᵀ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RankOne<T> {
+    /// The leak factor `c = 1/(1 + hγ₁σ₁)` (implicit) or `1 − hγ₁σ₁` (forward Euler).
+    pub scale: T,
+    /// The drive `w`, one entry per output of η.
+    pub w: Vector3<T>,
+}
+
+impl<T: Real> RankOne<T> {
+    /// `ϑ̂_b⁺ᵀY_b = scale · ϑ̂_bᵀY_b + |Y_b|² w`, from the old FLS output `fls`.
+    #[inline]
+    pub fn fls_output(&self, fls: &Vector3<T>, y_b_sq: T) -> Vector3<T> {
+        fls * self.scale + self.w * y_b_sq
+    }
+
+    /// An upper bound on `max |ϑ̂_b⁺|`, given one on `max |ϑ̂_b|` and `|Y_b|` (which bounds
+    /// `max |Y_b|`): `|scale| B + |Y_b| max|w|`, widened by 2⁻¹⁶ for the rounding of the
+    /// update (each entry is one product and one multiply-add) and of the bound itself.
+    #[inline]
+    pub fn bound(&self, theta_b_bound: T, y_b_norm: T) -> T {
+        (self.scale.abs() * theta_b_bound + y_b_norm * self.w.amax()) * c::<T>(1.0 + 1.0 / 65536.0)
+    }
+
+    /// `ϑ̂_b ← scale · ϑ̂_b + Y_b wᵀ`, in place, one pass over the NB×3 matrix.
+    #[inline]
+    pub fn apply<const NB: usize>(&self, theta_b: &mut SMatrix<T, NB, 3>, y_b: &SVector<T, NB>) {
+        let (scale, w) = (self.scale, self.w);
+        let (c0, rest) = theta_b.as_mut_slice().split_at_mut(NB);
+        let (c1, c2) = rest.split_at_mut(NB);
+        let rows = c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut());
+        for (((t0, t1), t2), &y) in rows.zip(y_b.as_slice()) {
+            *t0 = *t0 * scale + y * w[0];
+            *t1 = *t1 * scale + y * w[1];
+            *t2 = *t2 * scale + y * w[2];
+        }
+    }
+}
+
+/// `ϑ̂_bᵀY_b`, in one read of the NB×3 matrix (row by row: the three outputs of η share
+/// each basis value).
 #[inline]
-pub fn update<T: Real, const NB: usize>(
+pub fn fls_output<T: Real, const NB: usize>(
+    theta_b: &SMatrix<T, NB, 3>,
+    y_b: &SVector<T, NB>,
+) -> Vector3<T> {
+    let (c0, rest) = theta_b.as_slice().split_at(NB);
+    let (c1, c2) = rest.split_at(NB);
+    let (mut a0, mut a1, mut a2) = (T::zero(), T::zero(), T::zero());
+    for (((&t0, &t1), &t2), &y) in c0.iter().zip(c1).zip(c2).zip(y_b.as_slice()) {
+        a0 += t0 * y;
+        a1 += t1 * y;
+        a2 += t2 * y;
+    }
+    Vector3::new(a0, a1, a2)
+}
+
+/// `max |ϑ̂_b|` (exact; the controller keeps an upper bound of it between steps).
+#[inline]
+pub fn amax<T: Real, const NB: usize>(theta_b: &SMatrix<T, NB, 3>) -> T {
+    theta_b
+        .as_slice()
+        .iter()
+        .fold(T::zero(), |m, x| if x.abs() > m { x.abs() } else { m })
+}
+
+/// `|Y_b|²`.
+#[inline]
+pub fn norm_squared<T: Real, const NB: usize>(y_b: &SVector<T, NB>) -> T {
+    y_b.as_slice().iter().fold(T::zero(), |acc, &y| acc + y * y)
+}
+
+/// One adaptation step: advances `theta_a_hat` and `s_hat` to the end of the interval, in
+/// place, and returns the update of ϑ̂_b for the caller to apply ([`RankOne::apply`])
+/// once it has accepted the step.
+#[inline]
+pub fn update<T: Real>(
     realisation: Realisation,
     gains: &AdaptGains<'_, T>,
-    est: &mut Estimates<T, NB>,
-    sig: &Signals<'_, T, NB>,
-) {
-    match realisation {
-        Realisation::ForwardEuler => forward_euler(gains, est, sig),
-        Realisation::Implicit => implicit(gains, est, sig),
-    }
+    theta_a_hat: &mut SMatrix<T, 6, 3>,
+    s_hat: &mut Vector3<T>,
+    sig: &Signals<'_, T>,
+) -> RankOne<T> {
+    let b = match realisation {
+        Realisation::ForwardEuler => forward_euler(gains, theta_a_hat, s_hat, sig),
+        Realisation::Implicit => implicit(gains, theta_a_hat, s_hat, sig),
+    };
     if let Some((lo, hi)) = gains.bounds {
-        project(&mut est.theta_a_hat, lo, hi);
+        project(theta_a_hat, lo, hi);
     }
+    b
 }
 
 /// Euclidean projection onto the box `[lo, hi]` (entry by entry). It never moves ϑ̂_a
@@ -121,46 +204,31 @@ pub fn project<T: Real>(
 }
 
 #[inline(never)]
-fn forward_euler<T: Real, const NB: usize>(
+fn forward_euler<T: Real>(
     k: &AdaptGains<'_, T>,
-    est: &mut Estimates<T, NB>,
-    sig: &Signals<'_, T, NB>,
-) {
+    theta_a_hat: &mut SMatrix<T, 6, 3>,
+    s_hat: &mut Vector3<T>,
+    sig: &Signals<'_, T>,
+) -> RankOne<T> {
     let h = sig.dt;
-    let s_tilde = sig.s - est.s_hat;
+    let s_tilde = sig.s - *s_hat;
     let gs = sig.g_inv.component_mul(&sig.s);
     let gst = sig.g_inv.component_mul(&s_tilde);
     let y_a = sig.y_a_t.transpose();
     // All right-hand sides at the old estimates.
-    let pred = sig.y_a_t * (est.theta_a_hat * sig.u) + est.theta_b_hat.tr_mul(sig.y_b) + sig.psi;
-    est.s_hat += (sig.g_inv.component_mul(&pred) + s_tilde * k.beta) * h;
+    let pred = sig.y_a_t * (*theta_a_hat * sig.u) + sig.fls + sig.psi;
+    *s_hat += (sig.g_inv.component_mul(&pred) + s_tilde * k.beta) * h;
     let mut da = (y_a * gs) * sig.q_u_a.transpose() + (y_a * gst) * (sig.u.transpose() * k.gamma_2)
-        - est.theta_a_hat * k.sigma_1;
+        - *theta_a_hat * k.sigma_1;
     if let Some(centre) = k.centre {
         da += centre * k.sigma_1;
     }
-    est.theta_a_hat += da * (k.gamma_1 * h);
+    *theta_a_hat += da * (k.gamma_1 * h);
     let gh = k.gamma_1 * h;
-    let leak = T::one() - gh * k.sigma_1;
-    for j in 0..3 {
-        let drive = (gs[j] + gst[j] * k.gamma_2) * gh;
-        for (t, &y) in column(&mut est.theta_b_hat, j)
-            .iter_mut()
-            .zip(sig.y_b.as_slice())
-        {
-            *t = *t * leak + y * drive;
-        }
+    RankOne {
+        scale: T::one() - gh * k.sigma_1,
+        w: (gs + gst * k.gamma_2) * gh,
     }
-}
-
-/// Column `j` of an NB×3 matrix as a plain slice (column-major storage). A slice loop
-/// compiles to straight-line code; nalgebra's strided `column_mut().iter_mut()` did not
-/// (+60 % instructions per step, measured with callgrind).
-#[inline(always)]
-fn column<T: Real, const NB: usize>(m: &mut SMatrix<T, NB, 3>, j: usize) -> &mut [T] {
-    let all = m.as_mut_slice();
-    let (lo, hi) = (j * NB, (j + 1) * NB);
-    all.get_mut(lo..hi).unwrap_or_default()
 }
 
 /// Backward Euler of the composite subsystem (derivation in `docs/derivation.md` §5).
@@ -172,62 +240,57 @@ fn column<T: Real, const NB: usize>(m: &mut SMatrix<T, NB, 3>, j: usize) -> &mut
 /// ϑ̄_b = c [ϑ̂_b + hγ₁ (1 + γ₂) Y_b (G⁻¹s)ᵀ]
 /// ϑ̂_a⁺ = ϑ̄_a − κ Y_a G⁻¹ŝ⁺ uᵀ,   ϑ̂_b⁺ = ϑ̄_b − κ Y_b (G⁻¹ŝ⁺)ᵀ
 /// [(1 + hβ) I + hκ G⁻¹ D G⁻¹] ŝ⁺ = ŝ + h [G⁻¹ (Y_aᵀϑ̄_a u + ϑ̄_bᵀY_b + ψ) + β s]
-/// D = |u|² Y_aᵀY_a + |Y_b|² I
+/// D = |u|² Y_aᵀY_a + |Y_b|² I = diag(3/2 |u|² + |Y_b|², 3/2 |u|² + |Y_b|², 3 l² |u|² + |Y_b|²)
 /// ```
+///
+/// `Y_aᵀY_a = diag(3/2, 3/2, 3l²)` for every θ (the three wheels at 120°: Σ sin² = Σ cos²
+/// = 3/2, Σ sin cos = 0), so the system is diagonal. ϑ̂_b enters through `ϑ̄_bᵀY_b =
+/// c (ϑ̂_bᵀY_b + hγ₁(1 + γ₂)|Y_b|² G⁻¹s)` and leaves as `ϑ̂_b⁺ = c ϑ̂_b + Y_b wᵀ` with
+/// `w = c hγ₁(1 + γ₂) G⁻¹s − κ G⁻¹ŝ⁺`.
 #[inline(never)]
-fn implicit<T: Real, const NB: usize>(
+fn implicit<T: Real>(
     k: &AdaptGains<'_, T>,
-    est: &mut Estimates<T, NB>,
-    sig: &Signals<'_, T, NB>,
-) {
+    theta_a_hat: &mut SMatrix<T, 6, 3>,
+    s_hat: &mut Vector3<T>,
+    sig: &Signals<'_, T>,
+) -> RankOne<T> {
     let h = sig.dt;
     let one = T::one();
-    let c = one / (one + h * k.gamma_1 * k.sigma_1);
-    let kappa = c * h * k.gamma_1 * k.gamma_2;
+    let leak = one / (one + h * k.gamma_1 * k.sigma_1);
+    let kappa = leak * h * k.gamma_1 * k.gamma_2;
     let gs = sig.g_inv.component_mul(&sig.s);
     let y_a = sig.y_a_t.transpose();
     let y_a_gs = y_a * gs;
-    let mut drive_a = y_a_gs * sig.q_u_a.transpose() + y_a_gs * (sig.u.transpose() * k.gamma_2);
+    let mut drive_a = y_a_gs * (sig.q_u_a + sig.u * k.gamma_2).transpose();
     if let Some(centre) = k.centre {
         drive_a += centre * k.sigma_1;
     }
-    let bar_a = (est.theta_a_hat + drive_a * (h * k.gamma_1)) * c;
-    // ϑ̂_b ← ϑ̄_b, in place.
-    let fb = h * k.gamma_1 * (one + k.gamma_2);
-    for j in 0..3 {
-        let drive = gs[j] * fb;
-        for (t, &y) in column(&mut est.theta_b_hat, j)
-            .iter_mut()
-            .zip(sig.y_b.as_slice())
-        {
-            *t = (*t + y * drive) * c;
-        }
+    let bar_a = (*theta_a_hat + drive_a * (h * k.gamma_1)) * leak;
+    let w_bar = gs * (leak * h * k.gamma_1 * (one + k.gamma_2));
+    let fls_bar = sig.fls * leak + w_bar * sig.y_b_sq;
+    let pred_bar = sig.y_a_t * (bar_a * sig.u) + fls_bar + sig.psi;
+    let rhs = *s_hat + (sig.g_inv.component_mul(&pred_bar) + sig.s * k.beta) * h;
+    let u2 = sig.u.norm_squared();
+    let three_halves = c::<T>(1.5);
+    let d = Vector3::new(
+        three_halves * u2,
+        three_halves * u2,
+        c::<T>(3.0) * sig.l * sig.l * u2,
+    )
+    .add_scalar(sig.y_b_sq);
+    let diag_a = sig
+        .g_inv
+        .component_mul(&sig.g_inv)
+        .component_mul(&d)
+        .map(|x| one + h * k.beta + x * (h * kappa));
+    let s_new = rhs.component_div(&diag_a);
+    let gsh = sig.g_inv.component_mul(&s_new);
+    *theta_a_hat = bar_a - (y_a * gsh) * (sig.u.transpose() * kappa);
+    *s_hat = s_new;
+    RankOne {
+        scale: leak,
+        w: w_bar - gsh * kappa,
     }
-    let pred_bar = sig.y_a_t * (bar_a * sig.u) + est.theta_b_hat.tr_mul(sig.y_b) + sig.psi;
-    let rhs = est.s_hat + (sig.g_inv.component_mul(&pred_bar) + sig.s * k.beta) * h;
-    let d = sig.y_a_t * sig.y_a_t.transpose() * sig.u.norm_squared()
-        + Matrix3::identity() * sig.y_b.norm_squared();
-    let gi = Matrix3::from_diagonal(&sig.g_inv);
-    let a = Matrix3::identity() * (one + h * k.beta) + gi * d * gi * (h * kappa);
-    // `a` is symmetric positive definite (it is ≥ (1 + hβ) I), so Cholesky cannot fail
-    // for finite inputs; if it does (non-finite inputs), fall back to the diagonal, and the
-    // controller rejects the non-finite result.
-    let s_hat = match a.cholesky() {
-        Some(ch) => ch.solve(&rhs),
-        None => rhs.component_div(&a.diagonal()),
-    };
-    let gsh = sig.g_inv.component_mul(&s_hat);
-    est.theta_a_hat = bar_a - (y_a * gsh) * (sig.u.transpose() * kappa);
-    for j in 0..3 {
-        let drive = gsh[j] * kappa;
-        for (t, &y) in column(&mut est.theta_b_hat, j)
-            .iter_mut()
-            .zip(sig.y_b.as_slice())
-        {
-            *t -= y * drive;
-        }
-    }
-    est.s_hat = s_hat;
 }
 
 #[cfg(test)]
@@ -255,27 +318,89 @@ mod tests {
             s_hat: Vector3::new(0.1, -0.2, 0.3),
         };
         est.theta_a_hat[(2, 1)] = 0.8;
-        let y = crate::kinematics::y_a_transpose(0.7, 0.4);
+        let y = crate::kinematics::y_a_transpose(0.7, L);
         let yb = SVector::<f64, 4>::new(0.1, 0.4, 0.3, 0.2);
         (gains, est, y, yb)
+    }
+
+    /// The measured signals of one interval, without the FLS terms.
+    #[derive(Clone, Copy)]
+    struct Base {
+        dt: f64,
+        g_inv: Vector3<f64>,
+        s: Vector3<f64>,
+        psi: Vector3<f64>,
+        u: Vector3<f64>,
+        q_u_a: Vector3<f64>,
+    }
+
+    const L: f64 = 0.4;
+
+    fn base() -> Base {
+        Base {
+            dt: 0.01,
+            g_inv: Vector3::new(3.0, 20.0, 7.0),
+            s: Vector3::new(0.4, -0.3, 0.2),
+            psi: Vector3::new(0.05, 0.1, -0.2),
+            u: Vector3::new(4.0, -12.0, 6.0),
+            q_u_a: Vector3::new(1.0, -2.0, 0.5),
+        }
+    }
+
+    /// One whole update of the estimates, as the controller runs it: the FLS output at the
+    /// old weights, the small update, then the rank-one update of ϑ̂_b.
+    fn full_step(
+        r: Realisation,
+        k: &AdaptGains<'_, f64>,
+        est: &mut Estimates<f64, 4>,
+        y: &SMatrix<f64, 3, 6>,
+        yb: &SVector<f64, 4>,
+        b: &Base,
+    ) {
+        let fls = fls_output(&est.theta_b_hat, yb);
+        let sig = Signals {
+            dt: b.dt,
+            g_inv: b.g_inv,
+            s: b.s,
+            psi: b.psi,
+            y_a_t: y,
+            l: L,
+            fls,
+            y_b_sq: yb.norm_squared(),
+            u: b.u,
+            q_u_a: b.q_u_a,
+        };
+        let rank_one = update(r, k, &mut est.theta_a_hat, &mut est.s_hat, &sig);
+        // The closed-form FLS output is the product at the new weights.
+        let closed = rank_one.fls_output(&fls, sig.y_b_sq);
+        rank_one.apply(&mut est.theta_b_hat, yb);
+        assert_relative_eq!(
+            closed,
+            est.theta_b_hat.tr_mul(yb),
+            epsilon = 1e-12,
+            max_relative = 1e-12
+        );
+    }
+
+    /// `Y_aᵀY_a = diag(3/2, 3/2, 3l²)` for every heading, which the implicit solve uses.
+    #[test]
+    fn y_a_gram_matrix_is_diagonal_for_every_heading() {
+        for i in 0..64 {
+            let theta = -7.0 + 0.23 * i as f64;
+            let y = crate::kinematics::y_a_transpose(theta, L);
+            let gram = y * y.transpose();
+            let want = nalgebra::Matrix3::from_diagonal(&Vector3::new(1.5, 1.5, 3.0 * L * L));
+            assert_relative_eq!(gram, want, epsilon = 1e-14);
+        }
     }
 
     /// The closed-form solve must satisfy the backward-Euler equations it claims to solve.
     #[test]
     fn implicit_step_satisfies_backward_euler_equations() {
         let (k, est, y, yb) = setup();
-        let sig = Signals {
-            dt: 0.01,
-            g_inv: Vector3::new(3.0, 20.0, 7.0),
-            s: Vector3::new(0.4, -0.3, 0.2),
-            psi: Vector3::new(0.05, 0.1, -0.2),
-            y_a_t: &y,
-            y_b: &yb,
-            u: Vector3::new(4.0, -12.0, 6.0),
-            q_u_a: Vector3::new(1.0, -2.0, 0.5),
-        };
+        let sig = base();
         let mut n = est;
-        implicit(&k, &mut n, &sig);
+        full_step(Realisation::Implicit, &k, &mut n, &y, &yb, &sig);
         // Evaluate the right-hand sides at the *new* estimates (for the composite and σ
         // terms) and check x⁺ = x + h f(x⁺).
         let s_tilde = sig.s - n.s_hat;
@@ -307,18 +432,9 @@ mod tests {
         let (mut k, est, y, yb) = setup();
         let centre = SMatrix::<f64, 6, 3>::from_fn(|i, j| 0.3 + 0.1 * i as f64 - 0.2 * j as f64);
         k.centre = Some(&centre);
-        let sig = Signals {
-            dt: 0.01,
-            g_inv: Vector3::new(3.0, 20.0, 7.0),
-            s: Vector3::new(0.4, -0.3, 0.2),
-            psi: Vector3::new(0.05, 0.1, -0.2),
-            y_a_t: &y,
-            y_b: &yb,
-            u: Vector3::new(4.0, -12.0, 6.0),
-            q_u_a: Vector3::new(1.0, -2.0, 0.5),
-        };
+        let sig = base();
         let mut n = est;
-        implicit(&k, &mut n, &sig);
+        full_step(Realisation::Implicit, &k, &mut n, &y, &yb, &sig);
         let s_tilde = sig.s - n.s_hat;
         let gs = sig.g_inv.component_mul(&sig.s);
         let gst = sig.g_inv.component_mul(&s_tilde);
@@ -332,7 +448,7 @@ mod tests {
         );
         // Without excitation the estimate decays to the centre, not to zero.
         let mut e = est;
-        let quiet = Signals {
+        let quiet = Base {
             s: Vector3::zeros(),
             u: Vector3::zeros(),
             q_u_a: Vector3::zeros(),
@@ -340,7 +456,7 @@ mod tests {
             ..sig
         };
         for _ in 0..2000 {
-            implicit(&k, &mut e, &quiet);
+            full_step(Realisation::Implicit, &k, &mut e, &y, &yb, &quiet);
         }
         assert_relative_eq!(e.theta_a_hat, centre, epsilon = 1e-6);
     }
@@ -367,18 +483,19 @@ mod tests {
         let (k, est0, y, yb) = setup();
         let run = |r: Realisation| {
             let mut est = est0;
+            let sig = Base {
+                dt: 1e-3,
+                g_inv: Vector3::new(20.0, 20.0, 20.0),
+                s: Vector3::zeros(),
+                psi: Vector3::zeros(),
+                u: Vector3::new(12.0, -12.0, 12.0),
+                q_u_a: Vector3::zeros(),
+            };
             for _ in 0..2000 {
-                let sig = Signals {
-                    dt: 1e-3,
-                    g_inv: Vector3::new(20.0, 20.0, 20.0),
-                    s: Vector3::zeros(),
-                    psi: Vector3::zeros(),
-                    y_a_t: &y,
-                    y_b: &yb,
-                    u: Vector3::new(12.0, -12.0, 12.0),
-                    q_u_a: Vector3::zeros(),
-                };
-                update(r, &k, &mut est, &sig);
+                if est.theta_b_hat.norm().is_nan() || est.theta_b_hat.norm() >= 1e9 {
+                    break;
+                }
+                full_step(r, &k, &mut est, &y, &yb, &sig);
             }
             est.s_hat.norm() + est.theta_a_hat.norm() + est.theta_b_hat.norm()
         };
@@ -390,5 +507,40 @@ mod tests {
         );
         let start = est0.s_hat.norm() + est0.theta_a_hat.norm() + est0.theta_b_hat.norm();
         assert!(be.is_finite() && be < start, "{be} vs {start}");
+    }
+
+    /// The rank-one bound: every updated entry stays at or below it, and so is finite
+    /// whenever the bound is below half the largest finite value, in f64 and f32.
+    #[test]
+    fn rank_one_bound_covers_every_updated_entry() {
+        let mut rng = crate::rng::SplitMix64::new(17);
+        for _ in 0..2000 {
+            let mag = 10f64.powf(rng.uniform(-3.0, 307.5));
+            let theta = SMatrix::<f64, 4, 3>::from_fn(|_, _| rng.uniform(-mag, mag));
+            let yb = SVector::<f64, 4>::from_fn(|_, _| rng.uniform(-1.0, 1.0) * 10f64.powf(rng.uniform(-5.0, 3.0)));
+            let wmag = 10f64.powf(rng.uniform(-5.0, 307.0));
+            let b = RankOne {
+                scale: rng.uniform(0.0, 1.0),
+                w: Vector3::from_fn(|_, _| rng.uniform(-wmag, wmag)),
+            };
+            let bound = b.bound(amax(&theta), yb.norm());
+            let mut t = theta;
+            b.apply(&mut t, &yb);
+            if bound < crate::scalar::half_max::<f64>() {
+                assert!(t.iter().all(|x| x.is_finite()), "{bound} {t:?}");
+                assert!(amax(&t) <= bound, "{} > {bound}", amax(&t));
+            }
+            // f32: the same, with the f32 rounding.
+            let t32: SMatrix<f32, 4, 3> = theta.map(|x| (x * 1e-270) as f32);
+            let b32 = RankOne { scale: b.scale as f32, w: b.w.map(|x| (x * 1e-270) as f32) };
+            let y32: SVector<f32, 4> = yb.map(|x| x as f32);
+            let bound32 = b32.bound(amax(&t32), y32.norm());
+            let mut u32_ = t32;
+            b32.apply(&mut u32_, &y32);
+            if bound32 < crate::scalar::half_max::<f32>() {
+                assert!(u32_.iter().all(|x| x.is_finite()));
+                assert!(amax(&u32_) <= bound32);
+            }
+        }
     }
 }

@@ -1,14 +1,14 @@
 //! The controller: validated [`Params`] kept apart from the runtime [`State`], and the
 //! control step of Algorithm 1 (lines 6–9).
 
-use crate::adapt::{self, AdaptGains, Estimates, Signals};
+use crate::adapt::{self, AdaptGains, Estimates, RankOne, Signals};
 use crate::error::{ParamError, StepError};
 use crate::fls::FuzzyBasis;
 use crate::funnel::{self, Bound, Funnel, Transformed};
 use crate::kinematics::{h_from, y_a_transpose_from, WheelAngles};
 use crate::law;
 use crate::params::{Leak, Params};
-use crate::scalar::{c, Real};
+use crate::scalar::{c, half_max, Real};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// One step's measurements and reference.
@@ -279,7 +279,17 @@ pub struct Controller<T, F, const NB: usize> {
     params: Params<T, F, NB>,
     derived: Derived<T>,
     state: State<T, NB>,
+    /// An upper bound on `max |ϑ̂_b|` of `state`, carried from step to step
+    /// ([`adapt::RankOne::bound`]) so that an accepted update is known to be finite
+    /// before it is written, without a pass over ϑ̂_b. Exact after construction, reset
+    /// and restore, and recomputed when it grows past [`BOUND_RECOMPUTE`].
+    theta_b_bound: T,
 }
+
+/// The fraction of the largest finite value above which the carried bound on `max |ϑ̂_b|`
+/// is replaced by the exact maximum: `2⁻¹⁶`, far above any weight a run produces, so the
+/// recomputation (one pass over ϑ̂_b) does not happen in a normal run.
+const BOUND_RECOMPUTE: f64 = 1.0 / 65536.0;
 
 /// The paper's controller: per-axis FLS with 45 rules.
 pub type PaperController<T> = Controller<T, crate::fls::PerAxisFls<T, 5, 3>, 45>;
@@ -309,6 +319,8 @@ struct Regressors<T, const NB: usize> {
     y_a_t: SMatrix<T, 3, 6>,
     /// The fuzzy basis `Y_b(ξ, ξ̇)`, eq (25).
     y_b: SVector<T, NB>,
+    /// `|Y_b|²`.
+    y_b_sq: T,
     /// `H(θ)`, eq (6).
     h: Matrix3<T>,
     /// The prior's known part of η (24), `−M⁻¹ Hᵀ diag(d) H ξ̇` (zero without a prior).
@@ -319,8 +331,10 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
     /// A controller with validated parameters, in its initial state.
     pub fn new(params: Params<T, F, NB>) -> Result<Self, ParamError> {
         params.validate()?;
+        let state = State::initial(&params);
         Ok(Self {
-            state: State::initial(&params),
+            theta_b_bound: adapt::amax(&state.est.theta_b_hat),
+            state,
             derived: Derived::of(&params),
             params,
         })
@@ -372,12 +386,14 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             ));
         }
         self.state = state;
+        self.theta_b_bound = adapt::amax(&self.state.est.theta_b_hat);
         Ok(())
     }
 
     /// Back to the initial state (initial estimates, no history, funnel clock at 0).
     pub fn reset(&mut self) {
         self.state = State::initial(&self.params);
+        self.theta_b_bound = adapt::amax(&self.state.est.theta_b_hat);
     }
 
     /// One control step.
@@ -411,37 +427,65 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let g_inv = tr.big_g.map(|g| T::one() / g);
         let reg = self.regressors(input);
 
-        // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The new
-        // state is built in a copy and committed only if everything is finite.
-        let mut next = self.state;
-        if first || mode != Mode::Nominal {
+        // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The small
+        // estimates (ϑ̂_a, ŝ) are updated in copies; ϑ̂_b, the largest part of the state, is
+        // read once here and written once, in place, when the step is accepted.
+        let fls_old = adapt::fls_output(&self.state.est.theta_b_hat, &reg.y_b);
+        let mut theta_a_hat = self.state.est.theta_a_hat;
+        let mut s_hat = self.state.est.s_hat;
+        let rank_one = if first || mode != Mode::Nominal {
             // ŝ(0) = s(0): the prediction error starts at zero. While frozen, the
             // estimates keep their values and ŝ follows the (clamped) funnel s, so that
             // the composite terms restart from a zero prediction error.
-            next.est.s_hat = funnel_tr.s;
+            s_hat = funnel_tr.s;
+            None
         } else {
-            self.adapt(&mut next.est, dt, &g_inv, &tr, &reg);
-        }
+            Some(self.adapt(&mut theta_a_hat, &mut s_hat, fls_old, dt, &g_inv, &tr, &reg))
+        };
+        let fls = match &rank_one {
+            Some(b) => b.fls_output(&fls_old, reg.y_b_sq),
+            None => fls_old,
+        };
 
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
-        let (out, kappa) = self.control(&next.est, &reg, &tr, &g_inv, dt, mode);
+        let (out, kappa) = self.control(&theta_a_hat, &s_hat, &fls, &reg, &tr, &g_inv, dt, mode);
         let out = Output {
             e,
             rho: bound.rho,
             funnel_violated: funnel_tr.violated,
             ..out
         };
-        next.u_prev = out.u;
-        next.q_u_a_prev = out.u_a * kappa;
-        next.elapsed = elapsed;
-        next.steps = self.state.steps.saturating_add(1);
         if let Some(field) = first_non_finite(&out) {
             return Err(StepError::Overflow { field });
         }
-        if !next.is_finite() {
+        // The state's other parts are finite by now: ŝ, u and u_a are outputs, κ ∈ (0, 1]
+        // and the clock is a sum of checked intervals; every entry of ϑ̂_b⁺ is finite
+        // when its bound is below half the largest finite value.
+        let bound = match &rank_one {
+            Some(b) => b.bound(self.theta_b_bound, reg.y_b_sq.sqrt()),
+            None => self.theta_b_bound,
+        };
+        if !(bound < half_max::<T>() && theta_a_hat.iter().fold(true, |ok, x| ok & x.is_finite()))
+        {
             return Err(StepError::Overflow { field: "estimates" });
         }
-        self.state = next;
+
+        // Commit: nothing above changed the state.
+        let state = &mut self.state;
+        if let Some(b) = &rank_one {
+            b.apply(&mut state.est.theta_b_hat, &reg.y_b);
+            self.theta_b_bound = if bound < half_max::<T>() * c(BOUND_RECOMPUTE) {
+                bound
+            } else {
+                adapt::amax(&state.est.theta_b_hat)
+            };
+        }
+        state.est.theta_a_hat = theta_a_hat;
+        state.est.s_hat = s_hat;
+        state.u_prev = out.u;
+        state.q_u_a_prev = out.u_a * kappa;
+        state.elapsed = elapsed;
+        state.steps = state.steps.saturating_add(1);
         Ok(out)
     }
 
@@ -516,6 +560,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let y_a_t = y_a_transpose_from(&angles, p.law.l);
         let mut y_b = SVector::<T, NB>::zeros();
         p.fls.basis_into(&input.xi, &input.xi_dot, &mut y_b);
+        let y_b_sq = adapt::norm_squared(&y_b);
         let h = h_from(&angles, p.law.l);
         let eta_known = if self.derived.eta_prior {
             -(h.transpose() * (h * input.xi_dot).component_mul(&p.prior.eta_rim_damping))
@@ -526,20 +571,25 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         Regressors {
             y_a_t,
             y_b,
+            y_b_sq,
             h,
             eta_known,
         }
     }
 
-    /// Phase 4: the adaptation (35), (37) over the interval `dt`, in place.
+    /// Phase 4: the adaptation (35), (37) over the interval `dt`: ϑ̂_a and ŝ in place, and
+    /// the update of ϑ̂_b returned. `fls` is `ϑ̂_bᵀY_b` at the old weights.
+    #[allow(clippy::too_many_arguments)]
     fn adapt(
         &self,
-        est: &mut Estimates<T, NB>,
+        theta_a_hat: &mut SMatrix<T, 6, 3>,
+        s_hat: &mut Vector3<T>,
+        fls: Vector3<T>,
         dt: T,
         g_inv: &Vector3<T>,
         tr: &Transformed<T>,
         reg: &Regressors<T, NB>,
-    ) {
+    ) -> RankOne<T> {
         let p = &self.params;
         let gains = AdaptGains {
             gamma_1: p.adapt.gamma_1,
@@ -564,18 +614,24 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             s: tr.s,
             psi,
             y_a_t: &reg.y_a_t,
-            y_b: &reg.y_b,
+            l: p.law.l,
+            fls,
+            y_b_sq: reg.y_b_sq,
             u: self.state.u_prev,
             q_u_a: self.state.q_u_a_prev,
         };
-        adapt::update(p.adapt.realisation, &gains, est, &sig);
+        adapt::update(p.adapt.realisation, &gains, theta_a_hat, s_hat, &sig)
     }
 
-    /// Phase 5: the control (30)–(32) with the updated estimates, and the voltage
-    /// limit's scale κ. `e`, `rho` and `funnel_violated` are filled in by the caller.
+    /// Phase 5: the control (30)–(32) with the updated estimates (`fls` is the FLS output
+    /// `ϑ̂_bᵀY_b` at the updated weights), and the voltage limit's scale κ. `e`, `rho` and
+    /// `funnel_violated` are filled in by the caller.
+    #[allow(clippy::too_many_arguments)]
     fn control(
         &self,
-        est: &Estimates<T, NB>,
+        theta_a_hat: &SMatrix<T, 6, 3>,
+        s_hat: &Vector3<T>,
+        fls: &Vector3<T>,
         reg: &Regressors<T, NB>,
         tr: &Transformed<T>,
         g_inv: &Vector3<T>,
@@ -583,7 +639,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         mode: Mode,
     ) -> (Output<T>, T) {
         let p = &self.params;
-        let b_hat = reg.y_a_t * est.theta_a_hat;
+        let b_hat = reg.y_a_t * theta_a_hat;
         let det = b_hat.determinant();
         let (q, q_over_det) = if mode == Mode::Recovering {
             (T::zero(), T::zero())
@@ -593,9 +649,9 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             (T::one(), T::one() / det)
         };
         let eta_hat = if self.derived.eta_prior {
-            est.theta_b_hat.tr_mul(&reg.y_b) + reg.eta_known
+            fls + reg.eta_known
         } else {
-            est.theta_b_hat.tr_mul(&reg.y_b)
+            *fls
         };
         let eta_psi = eta_hat + tr.psi;
         let v = tr.big_g.component_mul(&tr.s) * p.law.k_s + eta_psi;
@@ -623,7 +679,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             e: Vector3::zeros(),
             rho: Vector3::zeros(),
             det,
-            s_hat: est.s_hat,
+            s_hat: *s_hat,
             eta_hat,
             dt,
             saturated,
@@ -631,5 +687,89 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             gain_capped,
         };
         (out, kappa)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::PaperCase;
+    use crate::PaperParams;
+
+    /// A run of accepted steps, some with a rough measurement: after each, the carried
+    /// bound covers max |ϑ̂_b| (an accepted step is finite because of it), and it stays
+    /// below the recomputation threshold (a normal run never takes the slow path).
+    #[test]
+    fn carried_bound_covers_the_fls_weights() {
+        let model = crate::RobotModel::paper();
+        for p in [
+            PaperParams::<f64>::paper(PaperCase::Case1),
+            PaperParams::<f64>::recommended(PaperCase::Case2, &model),
+        ] {
+            let mut c = Controller::new(p).unwrap();
+            let mut rng = crate::rng::SplitMix64::new(5);
+            let mut adapted = 0;
+            for k in 0..20_000 {
+                let t = k as f64 * 1e-3;
+                let (s, co) = (t * 0.4).sin_cos();
+                let xi_d = Vector3::new(co, s, 0.0);
+                let noise = if k % 100 == 0 { 0.02 } else { 1e-4 };
+                let input = Input {
+                    dt: 1e-3,
+                    xi: xi_d + Vector3::from_fn(|_, _| rng.uniform(-noise, noise)),
+                    xi_dot: Vector3::new(-0.4 * s, 0.4 * co, 0.0)
+                        + Vector3::from_fn(|_, _| rng.uniform(-noise, noise)),
+                    xi_d,
+                    xi_d_dot: Vector3::new(-0.4 * s, 0.4 * co, 0.0),
+                    xi_d_ddot: Vector3::new(-0.16 * co, -0.16 * s, 0.0),
+                };
+                let before = c.state.est.theta_b_hat;
+                c.step(&input).unwrap();
+                adapted += usize::from(c.state.est.theta_b_hat != before);
+                let exact = adapt::amax(&c.state.est.theta_b_hat);
+                assert!(exact <= c.theta_b_bound, "step {k}: {exact} > {}", c.theta_b_bound);
+                assert!(c.theta_b_bound < half_max::<f64>() * BOUND_RECOMPUTE);
+            }
+            // Measured: 19 998 and 5 313 of 20 000 steps adapt (the recommended preset
+            // freezes while the rough samples saturate u).
+            assert!(adapted > 4_000, "only {adapted} adapting steps");
+        }
+    }
+
+    /// A restored state whose FLS weights are near the largest finite value: a step whose
+    /// update the bound cannot show to be finite is rejected, with the state unchanged;
+    /// with weights large enough to pass the recomputation threshold but far from
+    /// overflow, the step is accepted and the bound is the exact maximum again.
+    #[test]
+    fn an_update_not_shown_finite_is_rejected() {
+        let mut c = Controller::new(PaperParams::<f64>::paper(PaperCase::Case1)).unwrap();
+        let input = |dt: f64, v: f64| Input {
+            dt,
+            xi: Vector3::new(0.01, 0.0, 0.0),
+            xi_dot: Vector3::new(v, 0.0, 0.0),
+            xi_d: Vector3::zeros(),
+            xi_d_dot: Vector3::zeros(),
+            xi_d_ddot: Vector3::zeros(),
+        };
+        c.step(&input(0.0, 0.0)).unwrap();
+        let mut s = c.snapshot();
+        s.elapsed = 100.0;
+        // A weight at 0.6 · MAX where the basis is ~0: the FLS output stays finite.
+        let far = 44; // the rule of the largest pose and velocity terms of the third axis
+        s.est.theta_b_hat[(far, 0)] = 0.6 * f64::MAX;
+        c.restore(s).unwrap();
+        assert_eq!(c.theta_b_bound, 0.6 * f64::MAX);
+        // A step that adapts: the bound's sum exceeds half the largest value.
+        let before = c.snapshot();
+        let r = c.step(&input(1e-3, 0.0));
+        assert_eq!(r, Err(StepError::Overflow { field: "estimates" }));
+        assert_eq!(c.snapshot(), before);
+
+        let mut s = before;
+        s.est.theta_b_hat[(far, 0)] = 1e-3 * f64::MAX;
+        c.restore(s).unwrap();
+        c.step(&input(1e-3, 0.0)).unwrap();
+        assert_ne!(c.snapshot().est.theta_b_hat, s.est.theta_b_hat, "the step adapted");
+        assert_eq!(c.theta_b_bound, adapt::amax(&c.state.est.theta_b_hat));
     }
 }

@@ -18,12 +18,15 @@ impl Real for f64 {}
 pub(crate) mod sealed {
     /// The per-type kernels behind [`super::Real`]. Not nameable outside the crate.
     pub trait Kernels: Sized {
+        /// Half the largest finite value: a sum of two products each below it is finite.
+        const HALF_MAX: Self;
         /// `(sin x, cos x)`.
         fn sin_cos_kernel(self) -> (Self, Self);
     }
 }
 
 impl sealed::Kernels for f32 {
+    const HALF_MAX: f32 = f32::MAX * 0.5;
     #[inline]
     fn sin_cos_kernel(self) -> (f32, f32) {
         sin_cos_f32(self)
@@ -31,6 +34,7 @@ impl sealed::Kernels for f32 {
 }
 
 impl sealed::Kernels for f64 {
+    const HALF_MAX: f64 = f64::MAX * 0.5;
     #[inline]
     fn sin_cos_kernel(self) -> (f64, f64) {
         <f64 as ComplexField>::sin_cos(self)
@@ -42,6 +46,12 @@ impl sealed::Kernels for f64 {
 #[inline(always)]
 pub(crate) fn sin_cos<T: Real>(x: T) -> (T, T) {
     sealed::Kernels::sin_cos_kernel(x)
+}
+
+/// Half the largest finite value of `T`.
+#[inline(always)]
+pub(crate) fn half_max<T: Real>() -> T {
+    <T as sealed::Kernels>::HALF_MAX
 }
 
 /// Converts an `f64` literal into `T`.

@@ -45,6 +45,14 @@ fn all_finite(o: &omrctl_core::Output<f64>) -> bool {
         && o.dt.is_finite()
 }
 
+fn state_finite(s: &omrctl_core::State<f64, 45>) -> bool {
+    let e = &s.est;
+    e.theta_a_hat.iter().chain(e.theta_b_hat.iter()).chain(e.s_hat.iter())
+        .chain(s.u_prev.iter()).chain(s.q_u_a_prev.iter())
+        .all(|x| x.is_finite())
+        && s.elapsed.is_finite()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
@@ -62,6 +70,7 @@ proptest! {
                 match c.step(i) {
                     Ok(o) => {
                         prop_assert!(all_finite(&o), "{o:?}");
+                        prop_assert!(state_finite(c.state()));
                         prop_assert!(o.u.amax() <= 12.0, "{:?}", o.u);
                         prop_assert!((0.0..=1.0).contains(&o.switch));
                     }
@@ -90,7 +99,7 @@ proptest! {
     /// Arbitrary (finite) restored states: step still never panics or emits NaN.
     #[test]
     fn restored_arbitrary_state_is_safe(
-        scale in prop_oneof![Just(1.0f64), Just(1e3), Just(1e150)],
+        scale in prop_oneof![Just(1.0f64), Just(1e3), Just(1e150), Just(1e306), Just(0.45 * f64::MAX)],
         seed in any::<u64>(),
         i in input(),
     ) {
@@ -106,7 +115,7 @@ proptest! {
         c.restore(s).unwrap();
         let before = c.snapshot();
         match c.step(&i) {
-            Ok(o) => prop_assert!(all_finite(&o)),
+            Ok(o) => prop_assert!(all_finite(&o) && state_finite(c.state())),
             Err(_) => prop_assert_eq!(c.snapshot(), before),
         }
     }
