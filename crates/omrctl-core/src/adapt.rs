@@ -16,6 +16,7 @@
 //! `Y_a`, `Y_b`) are those of the new sample and the voltage `u` is the one held over
 //! the interval (zero-order hold).
 
+use crate::kinematics::YaT;
 use crate::scalar::{c, Real};
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -68,7 +69,7 @@ pub struct AdaptGains<'a, T> {
 /// |Y_b|² w` follows in closed form, and the NB×3 matrix is read once ([`fls_output`])
 /// and written once ([`RankOne::apply`]) per step.
 #[derive(Clone, Copy, Debug)]
-pub struct Signals<'a, T> {
+pub struct Signals<T> {
     /// Interval length `h` (s).
     pub dt: T,
     /// Diagonal of `G⁻¹`.
@@ -78,9 +79,7 @@ pub struct Signals<'a, T> {
     /// ψ at the new sample.
     pub psi: Vector3<T>,
     /// `Y_aᵀ` at the new sample.
-    pub y_a_t: &'a SMatrix<T, 3, 6>,
-    /// `l`, the wheel distance of `Y_aᵀ` (its third row is `[0, 0, 0, l, l, l]`).
-    pub l: T,
+    pub y_a_t: YaT<T>,
     /// `ϑ̂_bᵀY_b` at the old weights and the new sample.
     pub fls: Vector3<T>,
     /// `|Y_b|²` at the new sample.
@@ -130,22 +129,23 @@ impl<T: Real> RankOne<T> {
     }
 }
 
-/// `ϑ̂_bᵀY_b`, in one read of the NB×3 matrix (row by row: the three outputs of η share
-/// each basis value).
+/// `ϑ̂_bᵀY_b` and `|Y_b|²`, in one read of the NB×3 matrix (row by row: the three
+/// outputs of η share each basis value).
 #[inline]
 pub fn fls_output<T: Real, const NB: usize>(
     theta_b: &SMatrix<T, NB, 3>,
     y_b: &SVector<T, NB>,
-) -> Vector3<T> {
+) -> (Vector3<T>, T) {
     let (c0, rest) = theta_b.as_slice().split_at(NB);
     let (c1, c2) = rest.split_at(NB);
-    let (mut a0, mut a1, mut a2) = (T::zero(), T::zero(), T::zero());
+    let (mut a0, mut a1, mut a2, mut sq) = (T::zero(), T::zero(), T::zero(), T::zero());
     for (((&t0, &t1), &t2), &y) in c0.iter().zip(c1).zip(c2).zip(y_b.as_slice()) {
         a0 += t0 * y;
         a1 += t1 * y;
         a2 += t2 * y;
+        sq += y * y;
     }
-    Vector3::new(a0, a1, a2)
+    (Vector3::new(a0, a1, a2), sq)
 }
 
 /// `max |ϑ̂_b|` (exact; the controller keeps an upper bound of it between steps).
@@ -157,12 +157,6 @@ pub fn amax<T: Real, const NB: usize>(theta_b: &SMatrix<T, NB, 3>) -> T {
         .fold(T::zero(), |m, x| if x.abs() > m { x.abs() } else { m })
 }
 
-/// `|Y_b|²`.
-#[inline]
-pub fn norm_squared<T: Real, const NB: usize>(y_b: &SVector<T, NB>) -> T {
-    y_b.as_slice().iter().fold(T::zero(), |acc, &y| acc + y * y)
-}
-
 /// One adaptation step: advances `theta_a_hat` and `s_hat` to the end of the interval, in
 /// place, and returns the update of ϑ̂_b for the caller to apply ([`RankOne::apply`])
 /// once it has accepted the step.
@@ -172,7 +166,7 @@ pub fn update<T: Real>(
     gains: &AdaptGains<'_, T>,
     theta_a_hat: &mut SMatrix<T, 6, 3>,
     s_hat: &mut Vector3<T>,
-    sig: &Signals<'_, T>,
+    sig: &Signals<T>,
 ) -> RankOne<T> {
     let b = match realisation {
         Realisation::ForwardEuler => forward_euler(gains, theta_a_hat, s_hat, sig),
@@ -203,30 +197,75 @@ pub fn project<T: Real>(
     }
 }
 
+/// `Θ ← (Θ + hγ₁ (a pᵀ + σ₁ ϑ_c)) · scale` for the 6×3 ϑ̂_a, entry by entry.
+#[inline]
+fn rank_one_a<T: Real>(
+    theta: &mut SMatrix<T, 6, 3>,
+    a: &[T; 6],
+    p: &Vector3<T>,
+    hg: T,
+    scale: T,
+    centre: Option<(&SMatrix<T, 6, 3>, T)>,
+) {
+    if let Some((centre, sigma_1)) = centre {
+        let k = hg * sigma_1;
+        for (x, &c) in theta.iter_mut().zip(centre.iter()) {
+            *x += k * c;
+        }
+    }
+    for (col, &pj) in theta.as_mut_slice().chunks_exact_mut(6).zip(p.iter()) {
+        let hp = hg * pj;
+        for (x, &ai) in col.iter_mut().zip(a.iter()) {
+            *x = (*x + ai * hp) * scale;
+        }
+    }
+}
+
+/// `Θ u` for the 6×3 ϑ̂_a, a 6-vector.
+#[inline]
+fn times_u<T: Real>(theta: &SMatrix<T, 6, 3>, u: &Vector3<T>) -> [T; 6] {
+    let mut z = [T::zero(); 6];
+    for (col, &uj) in theta.as_slice().chunks_exact(6).zip(u.iter()) {
+        for (zi, &x) in z.iter_mut().zip(col.iter()) {
+            *zi += x * uj;
+        }
+    }
+    z
+}
+
 #[inline(never)]
 fn forward_euler<T: Real>(
     k: &AdaptGains<'_, T>,
     theta_a_hat: &mut SMatrix<T, 6, 3>,
     s_hat: &mut Vector3<T>,
-    sig: &Signals<'_, T>,
+    sig: &Signals<T>,
 ) -> RankOne<T> {
     let h = sig.dt;
     let s_tilde = sig.s - *s_hat;
     let gs = sig.g_inv.component_mul(&sig.s);
     let gst = sig.g_inv.component_mul(&s_tilde);
-    let y_a = sig.y_a_t.transpose();
     // All right-hand sides at the old estimates.
-    let pred = sig.y_a_t * (*theta_a_hat * sig.u) + sig.fls + sig.psi;
+    let pred = sig.y_a_t.mul_vec(&times_u(theta_a_hat, &sig.u)) + sig.fls + sig.psi;
     *s_hat += (sig.g_inv.component_mul(&pred) + s_tilde * k.beta) * h;
-    let mut da = (y_a * gs) * sig.q_u_a.transpose() + (y_a * gst) * (sig.u.transpose() * k.gamma_2)
-        - *theta_a_hat * k.sigma_1;
-    if let Some(centre) = k.centre {
-        da += centre * k.sigma_1;
-    }
-    *theta_a_hat += da * (k.gamma_1 * h);
+    // ϑ̂_a += hγ₁ [Y_a G⁻¹s (ϱu_a)ᵀ + γ₂ Y_a G⁻¹s̃ uᵀ − σ₁ (ϑ̂_a − ϑ_c)], entry by entry.
     let gh = k.gamma_1 * h;
+    let leak = T::one() - gh * k.sigma_1;
+    let (a, a_t) = (sig.y_a_t.tr_mul_vec(&gs), sig.y_a_t.tr_mul_vec(&gst));
+    let cols = theta_a_hat.as_mut_slice().chunks_exact_mut(6);
+    for ((col, &qj), &uj) in cols.zip(sig.q_u_a.iter()).zip(sig.u.iter()) {
+        let (hq, hu) = (gh * qj, gh * k.gamma_2 * uj);
+        for ((x, &ai), &ati) in col.iter_mut().zip(a.iter()).zip(a_t.iter()) {
+            *x = *x * leak + ai * hq + ati * hu;
+        }
+    }
+    if let Some(centre) = k.centre {
+        let ghs = gh * k.sigma_1;
+        for (x, &c) in theta_a_hat.iter_mut().zip(centre.iter()) {
+            *x += ghs * c;
+        }
+    }
     RankOne {
-        scale: T::one() - gh * k.sigma_1,
+        scale: leak,
         w: (gs + gst * k.gamma_2) * gh,
     }
 }
@@ -243,41 +282,38 @@ fn forward_euler<T: Real>(
 /// D = |u|² Y_aᵀY_a + |Y_b|² I = diag(3/2 |u|² + |Y_b|², 3/2 |u|² + |Y_b|², 3 l² |u|² + |Y_b|²)
 /// ```
 ///
-/// `Y_aᵀY_a = diag(3/2, 3/2, 3l²)` for every θ (the three wheels at 120°: Σ sin² = Σ cos²
-/// = 3/2, Σ sin cos = 0), so the system is diagonal. ϑ̂_b enters through `ϑ̄_bᵀY_b =
-/// c (ϑ̂_bᵀY_b + hγ₁(1 + γ₂)|Y_b|² G⁻¹s)` and leaves as `ϑ̂_b⁺ = c ϑ̂_b + Y_b wᵀ` with
-/// `w = c hγ₁(1 + γ₂) G⁻¹s − κ G⁻¹ŝ⁺`.
+/// `Y_aᵀY_a = diag(3/2, 3/2, 3l²)` for every θ ([`YaT::gram_diagonal`]), so the system is
+/// diagonal. ϑ̂_b enters through `ϑ̄_bᵀY_b = c (ϑ̂_bᵀY_b + hγ₁(1 + γ₂)|Y_b|² G⁻¹s)` and
+/// leaves as `ϑ̂_b⁺ = c ϑ̂_b + Y_b wᵀ` with `w = c hγ₁(1 + γ₂) G⁻¹s − κ G⁻¹ŝ⁺`.
 #[inline(never)]
 fn implicit<T: Real>(
     k: &AdaptGains<'_, T>,
     theta_a_hat: &mut SMatrix<T, 6, 3>,
     s_hat: &mut Vector3<T>,
-    sig: &Signals<'_, T>,
+    sig: &Signals<T>,
 ) -> RankOne<T> {
     let h = sig.dt;
     let one = T::one();
-    let leak = one / (one + h * k.gamma_1 * k.sigma_1);
-    let kappa = leak * h * k.gamma_1 * k.gamma_2;
+    let hg = h * k.gamma_1;
+    let leak = one / (one + hg * k.sigma_1);
+    let kappa = leak * hg * k.gamma_2;
     let gs = sig.g_inv.component_mul(&sig.s);
-    let y_a = sig.y_a_t.transpose();
-    let y_a_gs = y_a * gs;
-    let mut drive_a = y_a_gs * (sig.q_u_a + sig.u * k.gamma_2).transpose();
-    if let Some(centre) = k.centre {
-        drive_a += centre * k.sigma_1;
-    }
-    let bar_a = (*theta_a_hat + drive_a * (h * k.gamma_1)) * leak;
-    let w_bar = gs * (leak * h * k.gamma_1 * (one + k.gamma_2));
+    // ϑ̂_a ← ϑ̄_a, in place (it is the caller's copy).
+    let p = sig.q_u_a + sig.u * k.gamma_2;
+    let centre = k.centre.map(|c| (c, k.sigma_1));
+    rank_one_a(
+        theta_a_hat,
+        &sig.y_a_t.tr_mul_vec(&gs),
+        &p,
+        hg,
+        leak,
+        centre,
+    );
+    let w_bar = gs * (leak * hg * (one + k.gamma_2));
     let fls_bar = sig.fls * leak + w_bar * sig.y_b_sq;
-    let pred_bar = sig.y_a_t * (bar_a * sig.u) + fls_bar + sig.psi;
+    let pred_bar = sig.y_a_t.mul_vec(&times_u(theta_a_hat, &sig.u)) + fls_bar + sig.psi;
     let rhs = *s_hat + (sig.g_inv.component_mul(&pred_bar) + sig.s * k.beta) * h;
-    let u2 = sig.u.norm_squared();
-    let three_halves = c::<T>(1.5);
-    let d = Vector3::new(
-        three_halves * u2,
-        three_halves * u2,
-        c::<T>(3.0) * sig.l * sig.l * u2,
-    )
-    .add_scalar(sig.y_b_sq);
+    let d = (sig.y_a_t.gram_diagonal() * sig.u.norm_squared()).add_scalar(sig.y_b_sq);
     let diag_a = sig
         .g_inv
         .component_mul(&sig.g_inv)
@@ -285,7 +321,18 @@ fn implicit<T: Real>(
         .map(|x| one + h * k.beta + x * (h * kappa));
     let s_new = rhs.component_div(&diag_a);
     let gsh = sig.g_inv.component_mul(&s_new);
-    *theta_a_hat = bar_a - (y_a * gsh) * (sig.u.transpose() * kappa);
+    // ϑ̂_a⁺ = ϑ̄_a − κ Y_a G⁻¹ŝ⁺ uᵀ.
+    let b = sig.y_a_t.tr_mul_vec(&gsh);
+    for (col, &uj) in theta_a_hat
+        .as_mut_slice()
+        .chunks_exact_mut(6)
+        .zip(sig.u.iter())
+    {
+        let ku = kappa * uj;
+        for (x, &bi) in col.iter_mut().zip(b.iter()) {
+            *x -= bi * ku;
+        }
+    }
     *s_hat = s_new;
     RankOne {
         scale: leak,
@@ -347,6 +394,15 @@ mod tests {
         }
     }
 
+    /// The sparse `Y_aᵀ` of a dense one made by `kinematics::y_a_transpose`.
+    fn ya(y: &SMatrix<f64, 3, 6>) -> YaT<f64> {
+        YaT {
+            sin: [-y[(0, 0)], -y[(0, 1)], -y[(0, 2)]],
+            cos: [y[(1, 0)], y[(1, 1)], y[(1, 2)]],
+            l: y[(2, 3)],
+        }
+    }
+
     /// One whole update of the estimates, as the controller runs it: the FLS output at the
     /// old weights, the small update, then the rank-one update of ϑ̂_b.
     fn full_step(
@@ -357,16 +413,16 @@ mod tests {
         yb: &SVector<f64, 4>,
         b: &Base,
     ) {
-        let fls = fls_output(&est.theta_b_hat, yb);
+        let (fls, y_b_sq) = fls_output(&est.theta_b_hat, yb);
+        assert_relative_eq!(y_b_sq, yb.norm_squared(), epsilon = 1e-15);
         let sig = Signals {
             dt: b.dt,
             g_inv: b.g_inv,
             s: b.s,
             psi: b.psi,
-            y_a_t: y,
-            l: L,
+            y_a_t: ya(y),
             fls,
-            y_b_sq: yb.norm_squared(),
+            y_b_sq,
             u: b.u,
             q_u_a: b.q_u_a,
         };
@@ -423,6 +479,45 @@ mod tests {
             est.theta_b_hat + db * k.gamma_1 * sig.dt,
             epsilon = 1e-12
         );
+    }
+
+    /// Forward Euler is `x⁺ = x + h f(x)` with every right-hand side at the old estimates
+    /// (the dense formulas of (35) and (37)), with and without a centre.
+    #[test]
+    fn forward_euler_step_is_the_explicit_formula() {
+        let (mut k, est, y, yb) = setup();
+        let centre = SMatrix::<f64, 6, 3>::from_fn(|i, j| 0.3 + 0.1 * i as f64 - 0.2 * j as f64);
+        for with_centre in [false, true] {
+            k.centre = with_centre.then_some(&centre);
+            let b = base();
+            let mut n = est;
+            full_step(Realisation::ForwardEuler, &k, &mut n, &y, &yb, &b);
+            let s_tilde = b.s - est.s_hat;
+            let gs = b.g_inv.component_mul(&b.s);
+            let gst = b.g_inv.component_mul(&s_tilde);
+            let y_a = y.transpose();
+            let pred = y * (est.theta_a_hat * b.u) + est.theta_b_hat.tr_mul(&yb) + b.psi;
+            let s_hat = est.s_hat + (b.g_inv.component_mul(&pred) + s_tilde * k.beta) * b.dt;
+            let c0 = if with_centre {
+                centre
+            } else {
+                SMatrix::zeros()
+            };
+            let da = (y_a * gs) * b.q_u_a.transpose() + (y_a * gst) * b.u.transpose() * k.gamma_2
+                - (est.theta_a_hat - c0) * k.sigma_1;
+            let db = yb * (gs + gst * k.gamma_2).transpose() - est.theta_b_hat * k.sigma_1;
+            assert_relative_eq!(n.s_hat, s_hat, epsilon = 1e-12);
+            assert_relative_eq!(
+                n.theta_a_hat,
+                est.theta_a_hat + da * k.gamma_1 * b.dt,
+                epsilon = 1e-12
+            );
+            assert_relative_eq!(
+                n.theta_b_hat,
+                est.theta_b_hat + db * k.gamma_1 * b.dt,
+                epsilon = 1e-12
+            );
+        }
     }
 
     /// With the σ-modification centred on a prior, the closed form still solves the
@@ -517,7 +612,9 @@ mod tests {
         for _ in 0..2000 {
             let mag = 10f64.powf(rng.uniform(-3.0, 307.5));
             let theta = SMatrix::<f64, 4, 3>::from_fn(|_, _| rng.uniform(-mag, mag));
-            let yb = SVector::<f64, 4>::from_fn(|_, _| rng.uniform(-1.0, 1.0) * 10f64.powf(rng.uniform(-5.0, 3.0)));
+            let yb = SVector::<f64, 4>::from_fn(|_, _| {
+                rng.uniform(-1.0, 1.0) * 10f64.powf(rng.uniform(-5.0, 3.0))
+            });
             let wmag = 10f64.powf(rng.uniform(-5.0, 307.0));
             let b = RankOne {
                 scale: rng.uniform(0.0, 1.0),
@@ -532,7 +629,10 @@ mod tests {
             }
             // f32: the same, with the f32 rounding.
             let t32: SMatrix<f32, 4, 3> = theta.map(|x| (x * 1e-270) as f32);
-            let b32 = RankOne { scale: b.scale as f32, w: b.w.map(|x| (x * 1e-270) as f32) };
+            let b32 = RankOne {
+                scale: b.scale as f32,
+                w: b.w.map(|x| (x * 1e-270) as f32),
+            };
             let y32: SVector<f32, 4> = yb.map(|x| x as f32);
             let bound32 = b32.bound(amax(&t32), y32.norm());
             let mut u32_ = t32;

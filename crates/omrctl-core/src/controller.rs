@@ -4,8 +4,8 @@
 use crate::adapt::{self, AdaptGains, Estimates, RankOne, Signals};
 use crate::error::{ParamError, StepError};
 use crate::fls::FuzzyBasis;
-use crate::funnel::{self, Bound, Funnel, Transformed};
-use crate::kinematics::{h_from, y_a_transpose_from, WheelAngles};
+use crate::funnel::{self, Funnel, Transformed};
+use crate::kinematics::{h_from, WheelAngles, YaT};
 use crate::law;
 use crate::params::{Leak, Params};
 use crate::scalar::{c, half_max, Real};
@@ -104,6 +104,16 @@ macro_rules! output_checks {
             let Output { $($field: _),* } = o;
         }
 
+        /// `0` when every number of the output is finite, NaN otherwise (the sum of
+        /// `x · 0`, which is 0 for a finite `x` and NaN for ±∞ and NaN): one
+        /// multiply-add per number, no branch.
+        #[inline(always)]
+        fn non_finite_sum<T: Real>(o: &Output<T>) -> T {
+            let mut acc = T::zero();
+            $( zero_sum::$kind(&o.$field, &mut acc); )*
+            acc
+        }
+
         /// The first output field that is not finite.
         fn first_non_finite<T: Real>(o: &Output<T>) -> Option<&'static str> {
             $(
@@ -118,6 +128,7 @@ macro_rules! output_checks {
 for_each_output!(output_checks);
 
 /// Every number of an output field is finite (a flag always is), by kind.
+/// Every number of an output field is finite (a flag always is), by kind.
 mod finite {
     use crate::scalar::Real;
     use nalgebra::Vector3;
@@ -130,6 +141,23 @@ mod finite {
     pub fn flag(_: &bool) -> bool {
         true
     }
+}
+
+/// Each adds `x · 0` of an output field's numbers to `acc` (a flag adds nothing).
+mod zero_sum {
+    use crate::scalar::Real;
+    use nalgebra::Vector3;
+    #[inline(always)]
+    pub fn vec3<T: Real>(v: &Vector3<T>, acc: &mut T) {
+        let z = T::zero();
+        *acc += v[0] * z + v[1] * z + v[2] * z;
+    }
+    #[inline(always)]
+    pub fn scalar<T: Real>(x: &T, acc: &mut T) {
+        *acc += *x * T::zero();
+    }
+    #[inline(always)]
+    pub fn flag<T>(_: &bool, _: &mut T) {}
 }
 
 /// The controller's runtime state: a plain `Copy` value that can be read, stored and
@@ -284,6 +312,10 @@ pub struct Controller<T, F, const NB: usize> {
     /// before it is written, without a pass over ϑ̂_b. Exact after construction, reset
     /// and restore, and recomputed when it grows past [`BOUND_RECOMPUTE`].
     theta_b_bound: T,
+    /// The fuzzy basis `Y_b` of the current step: scratch, not state (every step
+    /// overwrites all of it before reading it), kept here so that the step neither
+    /// zero-fills nor copies an NB-vector on its stack.
+    y_b: SVector<T, NB>,
 }
 
 /// The fraction of the largest finite value above which the carried bound on `max |ϑ̂_b|`
@@ -314,13 +346,9 @@ enum Mode {
 }
 
 /// The regressors of one sample.
-struct Regressors<T, const NB: usize> {
-    /// `Y_aᵀ(θ)`, eq (23).
-    y_a_t: SMatrix<T, 3, 6>,
-    /// The fuzzy basis `Y_b(ξ, ξ̇)`, eq (25).
-    y_b: SVector<T, NB>,
-    /// `|Y_b|²`.
-    y_b_sq: T,
+struct Regressors<T> {
+    /// `Y_aᵀ(θ)`, eq (23), as its non-zero entries.
+    y_a_t: YaT<T>,
     /// `H(θ)`, eq (6).
     h: Matrix3<T>,
     /// The prior's known part of η (24), `−M⁻¹ Hᵀ diag(d) H ξ̇` (zero without a prior).
@@ -334,6 +362,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let state = State::initial(&params);
         Ok(Self {
             theta_b_bound: adapt::amax(&state.est.theta_b_hat),
+            y_b: SVector::zeros(),
             state,
             derived: Derived::of(&params),
             params,
@@ -423,14 +452,31 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let bound = funnel.at(elapsed);
         let e = input.xi - input.xi_d;
         let e_dot = input.xi_dot - input.xi_d_dot;
-        let (funnel_tr, tr, mode) = self.transform(&bound, &e, &e_dot, &input.xi_d_ddot);
+        let lambda_s = p.law.lambda_s;
+        let funnel_tr = funnel::transform(
+            &bound,
+            &e,
+            &e_dot,
+            &input.xi_d_ddot,
+            lambda_s,
+            p.funnel.x_max,
+        );
+        let mode = self.mode(&funnel_tr);
+        let plain;
+        let tr = if p.funnel.prescribed_performance && mode != Mode::Recovering {
+            &funnel_tr
+        } else {
+            plain = funnel::transform_plain(&bound, &e, &e_dot, &input.xi_d_ddot, lambda_s);
+            &plain
+        };
         let g_inv = tr.big_g.map(|g| T::one() / g);
+        p.fls.basis_into(&input.xi, &input.xi_dot, &mut self.y_b);
         let reg = self.regressors(input);
 
         // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The small
         // estimates (ϑ̂_a, ŝ) are updated in copies; ϑ̂_b, the largest part of the state, is
         // read once here and written once, in place, when the step is accepted.
-        let fls_old = adapt::fls_output(&self.state.est.theta_b_hat, &reg.y_b);
+        let (fls_old, y_b_sq) = adapt::fls_output(&self.state.est.theta_b_hat, &self.y_b);
         let mut theta_a_hat = self.state.est.theta_a_hat;
         let mut s_hat = self.state.est.s_hat;
         let rank_one = if first || mode != Mode::Nominal {
@@ -440,40 +486,46 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             s_hat = funnel_tr.s;
             None
         } else {
-            Some(self.adapt(&mut theta_a_hat, &mut s_hat, fls_old, dt, &g_inv, &tr, &reg))
+            let sig = (fls_old, y_b_sq);
+            Some(self.adapt(&mut theta_a_hat, &mut s_hat, sig, dt, &g_inv, tr, &reg))
         };
         let fls = match &rank_one {
-            Some(b) => b.fls_output(&fls_old, reg.y_b_sq),
+            Some(b) => b.fls_output(&fls_old, y_b_sq),
             None => fls_old,
         };
 
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
-        let (out, kappa) = self.control(&theta_a_hat, &s_hat, &fls, &reg, &tr, &g_inv, dt, mode);
-        let out = Output {
-            e,
-            rho: bound.rho,
-            funnel_violated: funnel_tr.violated,
-            ..out
-        };
-        if let Some(field) = first_non_finite(&out) {
-            return Err(StepError::Overflow { field });
+        let (mut out, kappa) = self.control(&theta_a_hat, &s_hat, &fls, &reg, tr, &g_inv, dt, mode);
+        out.e = e;
+        out.rho = bound.rho;
+        out.funnel_violated = funnel_tr.violated;
+        // Every output and ϑ̂_a⁺ finite, in one branch-free sum; the scan that names the
+        // field runs only when it is not.
+        let zero = T::zero();
+        let sum = theta_a_hat
+            .iter()
+            .fold(non_finite_sum(&out), |acc, &x| acc + x * zero);
+        if sum != zero {
+            if let Some(field) = first_non_finite(&out) {
+                return Err(StepError::Overflow { field });
+            }
+            return Err(StepError::Overflow { field: "estimates" });
         }
         // The state's other parts are finite by now: ŝ, u and u_a are outputs, κ ∈ (0, 1]
         // and the clock is a sum of checked intervals; every entry of ϑ̂_b⁺ is finite
         // when its bound is below half the largest finite value.
         let bound = match &rank_one {
-            Some(b) => b.bound(self.theta_b_bound, reg.y_b_sq.sqrt()),
+            Some(b) => b.bound(self.theta_b_bound, y_b_sq.sqrt()),
             None => self.theta_b_bound,
         };
-        if !(bound < half_max::<T>() && theta_a_hat.iter().fold(true, |ok, x| ok & x.is_finite()))
-        {
+        if bound.partial_cmp(&half_max::<T>()) != Some(core::cmp::Ordering::Less) {
             return Err(StepError::Overflow { field: "estimates" });
         }
 
         // Commit: nothing above changed the state.
         let state = &mut self.state;
         if let Some(b) = &rank_one {
-            b.apply(&mut state.est.theta_b_hat, &reg.y_b);
+            b.apply(&mut state.est.theta_b_hat, &self.y_b);
             self.theta_b_bound = if bound < half_max::<T>() * c(BOUND_RECOMPUTE) {
                 bound
             } else {
@@ -521,22 +573,14 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         }
     }
 
-    /// Phase 2: the funnel transform (16)–(23) and the guard's mode (D8). Returns the
-    /// funnel's transform (for the violation flag and ŝ), the one the law uses, and the mode.
-    fn transform(
-        &self,
-        bound: &Bound<T>,
-        e: &Vector3<T>,
-        e_dot: &Vector3<T>,
-        xi_d_ddot: &Vector3<T>,
-    ) -> (Transformed<T>, Transformed<T>, Mode) {
+    /// Phase 2: the guard's mode (D8) from the funnel transform (16)–(23).
+    #[inline(always)]
+    fn mode(&self, funnel_tr: &Transformed<T>) -> Mode {
         let p = &self.params;
-        let lambda_s = p.law.lambda_s;
-        let funnel_tr = funnel::transform(bound, e, e_dot, xi_d_ddot, lambda_s, p.funnel.x_max);
         // Near the wall (with `recovery`): adaptation frozen. On or outside it: the plain
         // surface and the sliding-mode term alone (D8).
         let guarded = p.guard.recovery && p.funnel.prescribed_performance;
-        let mode = if guarded && funnel_tr.violated {
+        if guarded && funnel_tr.violated {
             Mode::Recovering
         } else if guarded
             && (funnel_tr.x.amax() >= p.guard.x_freeze || self.state.u_prev.amax() >= p.law.u_max)
@@ -544,23 +588,15 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             Mode::Frozen
         } else {
             Mode::Nominal
-        };
-        let tr = if p.funnel.prescribed_performance && mode != Mode::Recovering {
-            funnel_tr
-        } else {
-            funnel::transform_plain(bound, e, e_dot, xi_d_ddot, lambda_s)
-        };
-        (funnel_tr, tr, mode)
+        }
     }
 
-    /// Phase 3: `Y_aᵀ(θ)` (23), `Y_b` (25), `H(θ)` (6) and the prior's known part of η.
-    fn regressors(&self, input: &Input<T>) -> Regressors<T, NB> {
+    /// Phase 3: `Y_aᵀ(θ)` (23), `H(θ)` (6) and the prior's known part of η (the basis
+    /// `Y_b` (25) is written into `self.y_b`).
+    #[inline(always)]
+    fn regressors(&self, input: &Input<T>) -> Regressors<T> {
         let p = &self.params;
         let angles = WheelAngles::new(input.xi[2]);
-        let y_a_t = y_a_transpose_from(&angles, p.law.l);
-        let mut y_b = SVector::<T, NB>::zeros();
-        p.fls.basis_into(&input.xi, &input.xi_dot, &mut y_b);
-        let y_b_sq = adapt::norm_squared(&y_b);
         let h = h_from(&angles, p.law.l);
         let eta_known = if self.derived.eta_prior {
             -(h.transpose() * (h * input.xi_dot).component_mul(&p.prior.eta_rim_damping))
@@ -569,9 +605,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             Vector3::zeros()
         };
         Regressors {
-            y_a_t,
-            y_b,
-            y_b_sq,
+            y_a_t: YaT::new(&angles, p.law.l),
             h,
             eta_known,
         }
@@ -584,11 +618,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         &self,
         theta_a_hat: &mut SMatrix<T, 6, 3>,
         s_hat: &mut Vector3<T>,
-        fls: Vector3<T>,
+        (fls, y_b_sq): (Vector3<T>, T),
         dt: T,
         g_inv: &Vector3<T>,
         tr: &Transformed<T>,
-        reg: &Regressors<T, NB>,
+        reg: &Regressors<T>,
     ) -> RankOne<T> {
         let p = &self.params;
         let gains = AdaptGains {
@@ -613,10 +647,9 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             g_inv: *g_inv,
             s: tr.s,
             psi,
-            y_a_t: &reg.y_a_t,
-            l: p.law.l,
+            y_a_t: reg.y_a_t,
             fls,
-            y_b_sq: reg.y_b_sq,
+            y_b_sq,
             u: self.state.u_prev,
             q_u_a: self.state.q_u_a_prev,
         };
@@ -632,14 +665,14 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         theta_a_hat: &SMatrix<T, 6, 3>,
         s_hat: &Vector3<T>,
         fls: &Vector3<T>,
-        reg: &Regressors<T, NB>,
+        reg: &Regressors<T>,
         tr: &Transformed<T>,
         g_inv: &Vector3<T>,
         dt: T,
         mode: Mode,
     ) -> (Output<T>, T) {
         let p = &self.params;
-        let b_hat = reg.y_a_t * theta_a_hat;
+        let b_hat = reg.y_a_t.mul_mat(theta_a_hat);
         let det = b_hat.determinant();
         let (q, q_over_det) = if mode == Mode::Recovering {
             (T::zero(), T::zero())
@@ -727,7 +760,11 @@ mod tests {
                 c.step(&input).unwrap();
                 adapted += usize::from(c.state.est.theta_b_hat != before);
                 let exact = adapt::amax(&c.state.est.theta_b_hat);
-                assert!(exact <= c.theta_b_bound, "step {k}: {exact} > {}", c.theta_b_bound);
+                assert!(
+                    exact <= c.theta_b_bound,
+                    "step {k}: {exact} > {}",
+                    c.theta_b_bound
+                );
                 assert!(c.theta_b_bound < half_max::<f64>() * BOUND_RECOMPUTE);
             }
             // Measured: 19 998 and 5 313 of 20 000 steps adapt (the recommended preset
@@ -769,7 +806,11 @@ mod tests {
         s.est.theta_b_hat[(far, 0)] = 1e-3 * f64::MAX;
         c.restore(s).unwrap();
         c.step(&input(1e-3, 0.0)).unwrap();
-        assert_ne!(c.snapshot().est.theta_b_hat, s.est.theta_b_hat, "the step adapted");
+        assert_ne!(
+            c.snapshot().est.theta_b_hat,
+            s.est.theta_b_hat,
+            "the step adapted"
+        );
         assert_eq!(c.theta_b_bound, adapt::amax(&c.state.est.theta_b_hat));
     }
 }

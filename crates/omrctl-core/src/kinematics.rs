@@ -75,6 +75,92 @@ pub(crate) fn y_a_transpose_from<T: Real>(w: &WheelAngles<T>, l: T) -> SMatrix<T
     ])
 }
 
+/// `Y_aᵀ(θ)` of eq (23) kept as its nine non-zero entries: rows `[−S_i | 0]`, `[C_i | 0]`
+/// and `[0 | l, l, l]`. Its products skip the zeros (the dense 3×6 product with a 6×3
+/// matrix is 54 multiply-adds, this one 27), and `Y_aᵀY_a = diag(3/2, 3/2, 3l²)` for every
+/// θ ([`YaT::gram_diagonal`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct YaT<T> {
+    /// `[S_θ, S_{θ+2π/3}, S_{θ−2π/3}]`.
+    pub sin: [T; 3],
+    /// `[C_θ, C_{θ+2π/3}, C_{θ−2π/3}]`.
+    pub cos: [T; 3],
+    /// The wheel distance `l`.
+    pub l: T,
+}
+
+impl<T: Real> YaT<T> {
+    /// `Y_aᵀ` at the wheel angles `w`.
+    #[inline]
+    pub fn new(w: &WheelAngles<T>, l: T) -> Self {
+        Self {
+            sin: w.sin,
+            cos: w.cos,
+            l,
+        }
+    }
+
+    /// The dense 3×6 matrix ([`y_a_transpose`]).
+    pub fn to_matrix(&self) -> SMatrix<T, 3, 6> {
+        y_a_transpose_from(
+            &WheelAngles {
+                sin: self.sin,
+                cos: self.cos,
+            },
+            self.l,
+        )
+    }
+
+    /// `Y_aᵀ x` for a 6-vector `x`.
+    #[inline]
+    pub fn mul_vec(&self, x: &[T; 6]) -> Vector3<T> {
+        let (s, co) = (&self.sin, &self.cos);
+        Vector3::new(
+            -(s[0] * x[0] + s[1] * x[1] + s[2] * x[2]),
+            co[0] * x[0] + co[1] * x[1] + co[2] * x[2],
+            self.l * (x[3] + x[4] + x[5]),
+        )
+    }
+
+    /// `Y_a g` (the transpose's product), a 6-vector.
+    #[inline]
+    pub fn tr_mul_vec(&self, g: &Vector3<T>) -> [T; 6] {
+        let (s, co) = (&self.sin, &self.cos);
+        let lg = self.l * g[2];
+        [
+            co[0] * g[1] - s[0] * g[0],
+            co[1] * g[1] - s[1] * g[0],
+            co[2] * g[1] - s[2] * g[0],
+            lg,
+            lg,
+            lg,
+        ]
+    }
+
+    /// `Y_aᵀ Θ` for a 6×3 matrix `Θ` (e.g. `B̂ = Y_aᵀ ϑ̂_a`).
+    #[inline]
+    pub fn mul_mat(&self, m: &SMatrix<T, 6, 3>) -> Matrix3<T> {
+        let mut out = Matrix3::zeros();
+        for (j, col) in m.as_slice().chunks_exact(6).enumerate() {
+            let mut x = [T::zero(); 6];
+            x.copy_from_slice(col);
+            let v = self.mul_vec(&x);
+            for i in 0..3 {
+                out[(i, j)] = v[i];
+            }
+        }
+        out
+    }
+
+    /// The diagonal of `Y_aᵀY_a = diag(Σ S_i², Σ C_i², 3l²) = diag(3/2, 3/2, 3l²)`: the
+    /// wheels sit 120° apart, so `Σ S_i C_i = 0` and `Σ S_i² = Σ C_i² = 3/2` for every θ.
+    #[inline]
+    pub fn gram_diagonal(&self) -> Vector3<T> {
+        let three_halves = c::<T>(1.5);
+        Vector3::new(three_halves, three_halves, c::<T>(3.0) * self.l * self.l)
+    }
+}
+
 /// Wheel angular speeds from world velocity, eq (5): `ω = r⁻¹ H(θ) ξ̇`.
 #[inline]
 pub fn wheel_speeds<T: Real>(theta: T, xi_dot: &Vector3<T>, r: T, l: T) -> Vector3<T> {
@@ -147,6 +233,31 @@ impl<T: Real> Odometry<T> {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// The sparse `Y_aᵀ` products equal the dense ones.
+    #[test]
+    fn sparse_y_a_products_match_the_dense_matrix() {
+        let mut rng = crate::rng::SplitMix64::new(3);
+        for _ in 0..200 {
+            let (theta, l) = (rng.uniform(-10.0, 10.0), rng.uniform(0.05, 1.0));
+            let ya = YaT::new(&WheelAngles::new(theta), l);
+            let dense = y_a_transpose(theta, l);
+            assert_eq!(ya.to_matrix(), dense);
+            let x: [f64; 6] = core::array::from_fn(|_| rng.uniform(-2.0, 2.0));
+            let g = Vector3::from_fn(|_, _| rng.uniform(-2.0, 2.0));
+            let m = SMatrix::<f64, 6, 3>::from_fn(|_, _| rng.uniform(-2.0, 2.0));
+            let xv = nalgebra::SVector::<f64, 6>::from_row_slice(&x);
+            assert!((ya.mul_vec(&x) - dense * xv).amax() < 1e-14);
+            let yg = ya.tr_mul_vec(&g);
+            assert!(
+                (nalgebra::SVector::<f64, 6>::from_row_slice(&yg) - dense.transpose() * g).amax()
+                    < 1e-14
+            );
+            assert!((ya.mul_mat(&m) - dense * m).amax() < 1e-14);
+            let gram = dense * dense.transpose();
+            assert!((Matrix3::from_diagonal(&ya.gram_diagonal()) - gram).amax() < 1e-14);
+        }
+    }
 
     #[test]
     fn h_times_closed_form_inverse_is_identity() {

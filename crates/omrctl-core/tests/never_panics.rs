@@ -47,8 +47,12 @@ fn all_finite(o: &omrctl_core::Output<f64>) -> bool {
 
 fn state_finite(s: &omrctl_core::State<f64, 45>) -> bool {
     let e = &s.est;
-    e.theta_a_hat.iter().chain(e.theta_b_hat.iter()).chain(e.s_hat.iter())
-        .chain(s.u_prev.iter()).chain(s.q_u_a_prev.iter())
+    e.theta_a_hat
+        .iter()
+        .chain(e.theta_b_hat.iter())
+        .chain(e.s_hat.iter())
+        .chain(s.u_prev.iter())
+        .chain(s.q_u_a_prev.iter())
         .all(|x| x.is_finite())
         && s.elapsed.is_finite()
 }
