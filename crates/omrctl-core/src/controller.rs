@@ -8,7 +8,7 @@ use crate::funnel::{self, Funnel, Transformed};
 use crate::kinematics::{h_from, WheelAngles, YaT};
 use crate::law;
 use crate::params::{Leak, Params};
-use crate::scalar::{c, half_max, Real};
+use crate::scalar::{c, half_max, mul3, tr_mul3, Real};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// One step's measurements and reference.
@@ -599,8 +599,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let angles = WheelAngles::new(input.xi[2]);
         let h = h_from(&angles, p.law.l);
         let eta_known = if self.derived.eta_prior {
-            -(h.transpose() * (h * input.xi_dot).component_mul(&p.prior.eta_rim_damping))
-                .component_mul(&p.prior.eta_inv_mass)
+            -tr_mul3(
+                &h,
+                &mul3(&h, &input.xi_dot).component_mul(&p.prior.eta_rim_damping),
+            )
+            .component_mul(&p.prior.eta_inv_mass)
         } else {
             Vector3::zeros()
         };

@@ -1,7 +1,7 @@
 //! The control law, eqs (27), (30)–(32), with the boundary layer of Remark 1 and a
 //! direction-preserving voltage limit.
 
-use crate::scalar::Real;
+use crate::scalar::{mul3, Real};
 use nalgebra::{Matrix3, Vector3};
 
 /// The smooth switch ϱ of eq (32) and `ϱ / det`, both finite for every `det`.
@@ -27,7 +27,7 @@ pub fn switch<T: Real>(det: T, w: T) -> (T, T) {
 /// P2 and tends to 0 as `det → 0` (P1), with no division by `det`.
 #[inline]
 pub fn adaptive_share<T: Real>(b_hat: &Matrix3<T>, v: &Vector3<T>, q_over_det: T) -> Vector3<T> {
-    -(adjugate(b_hat) * v) * q_over_det
+    -mul3(&adjugate(b_hat), v) * q_over_det
 }
 
 /// The adjugate (transposed cofactor matrix) of a 3×3 matrix: `A adj(A) = det(A) I`.
@@ -89,7 +89,7 @@ pub fn sliding_term<T: Real>(
     if capped {
         k = gain_cap;
     }
-    (-(h * g_inv.component_mul(s)) * k, capped)
+    (-mul3(h, &g_inv.component_mul(s)) * k, capped)
 }
 
 /// The sampled-data gain limit of the sliding-mode term (`docs/derivation.md` §4):

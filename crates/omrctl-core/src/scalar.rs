@@ -48,6 +48,34 @@ pub(crate) fn sin_cos<T: Real>(x: T) -> (T, T) {
     sealed::Kernels::sin_cos_kernel(x)
 }
 
+/// `M v` for a 3×3 `M`, written out: nine products in a fixed order. nalgebra's generic
+/// product is a loop that opt-level "s" keeps (≈ 200 instructions on a Cortex-M4F, this
+/// ≈ 25).
+#[inline(always)]
+pub(crate) fn mul3<T: Real>(
+    m: &nalgebra::Matrix3<T>,
+    v: &nalgebra::Vector3<T>,
+) -> nalgebra::Vector3<T> {
+    nalgebra::Vector3::new(
+        m[(0, 0)] * v[0] + m[(0, 1)] * v[1] + m[(0, 2)] * v[2],
+        m[(1, 0)] * v[0] + m[(1, 1)] * v[1] + m[(1, 2)] * v[2],
+        m[(2, 0)] * v[0] + m[(2, 1)] * v[1] + m[(2, 2)] * v[2],
+    )
+}
+
+/// `Mᵀ v` for a 3×3 `M`, written out as [`mul3`].
+#[inline(always)]
+pub(crate) fn tr_mul3<T: Real>(
+    m: &nalgebra::Matrix3<T>,
+    v: &nalgebra::Vector3<T>,
+) -> nalgebra::Vector3<T> {
+    nalgebra::Vector3::new(
+        m[(0, 0)] * v[0] + m[(1, 0)] * v[1] + m[(2, 0)] * v[2],
+        m[(0, 1)] * v[0] + m[(1, 1)] * v[1] + m[(2, 1)] * v[2],
+        m[(0, 2)] * v[0] + m[(1, 2)] * v[1] + m[(2, 2)] * v[2],
+    )
+}
+
 /// Half the largest finite value of `T`.
 #[inline(always)]
 pub(crate) fn half_max<T: Real>() -> T {
