@@ -3,7 +3,7 @@
 
 use crate::adapt::{self, AdaptGains, Estimates, RankOne, Signals};
 use crate::error::{ParamError, StepError};
-use crate::fls::FuzzyBasis;
+use crate::fls::{FuzzyBasis, Grid};
 use crate::funnel::{self, Funnel, Transformed};
 use crate::kinematics::{h_from, WheelAngles, YaT};
 use crate::law;
@@ -281,10 +281,12 @@ struct Derived<T> {
     project: bool,
     /// The prior has a known damping term.
     eta_prior: bool,
+    /// The fuzzy basis' grid constants ([`FuzzyBasis::grids`]).
+    grids: [Grid<T>; 2],
 }
 
 impl<T: Real> Derived<T> {
-    fn of<F, const NB: usize>(p: &Params<T, F, NB>) -> Self {
+    fn of<F: FuzzyBasis<T, NB>, const NB: usize>(p: &Params<T, F, NB>) -> Self {
         let alpha_min = p.funnel.alpha_0.min();
         let lo = &p.prior.theta_a_min;
         let hi = &p.prior.theta_a_max;
@@ -295,6 +297,7 @@ impl<T: Real> Derived<T> {
             project: finite(lo) || finite(hi),
             eta_prior: p.prior.eta_inv_mass.iter().any(|x| *x != T::zero())
                 && p.prior.eta_rim_damping.iter().any(|x| *x != T::zero()),
+            grids: p.fls.grids(),
         }
     }
 }
@@ -470,7 +473,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             &plain
         };
         let g_inv = tr.big_g.map(|g| T::one() / g);
-        p.fls.basis_into(&input.xi, &input.xi_dot, &mut self.y_b);
+        p.fls
+            .basis_with(&self.derived.grids, &input.xi, &input.xi_dot, &mut self.y_b);
         let reg = self.regressors(input);
 
         // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The small

@@ -62,9 +62,26 @@ impl<T: Real, const K: usize> MembershipSet<T, K> {
     /// `uniform(first, step, width)` grids with `step > 0`, and Section 4's, qualify.
     #[inline]
     pub(crate) fn prepare(&self) -> Prepared<'_, T, K> {
+        self.with(&self.grid())
+    }
+
+    /// The set's evaluation constants ([`Self::prepare`]'s test): [`Grid::Uniform`] with
+    /// the constants of a uniform grid, else [`Grid::General`]. Computed once when a
+    /// controller is built ([`FuzzyBasis::grids`]), not at every step.
+    pub fn grid(&self) -> Grid<T> {
         match UniformGrid::detect(self) {
-            Some(g) => Prepared::Uniform(g),
-            None => Prepared::General(self),
+            Some(g) => Grid::Uniform(g),
+            None => Grid::General,
+        }
+    }
+
+    /// The set ready for evaluation with `grid`, which must be [`Self::grid`] of this set
+    /// (or [`Grid::General`], always valid).
+    #[inline]
+    pub(crate) fn with(&self, grid: &Grid<T>) -> Prepared<'_, T, K> {
+        match grid {
+            Grid::Uniform(g) => Prepared::Uniform(*g),
+            Grid::General => Prepared::General(self),
         }
     }
 
@@ -152,8 +169,8 @@ const DELTA_SQ_MAX: f64 = 80.0;
 /// from `x` and `r_1 = a/e` on its side (`= exp(2δ|v| − δ²) ≤ 1`, as `|v| ≤ δ/2` there).
 /// Every factor is at most 1, so nothing overflows; far outside the grid `e` underflows
 /// to 0 and the nearest end takes all the weight, as on the general path.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct UniformGrid<T> {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UniformGrid<T> {
     c0: T,
     inv_spacing: T,
     delta: T,
@@ -263,6 +280,15 @@ impl<T: Real> UniformGrid<T> {
     }
 }
 
+/// How a [`MembershipSet`] is evaluated ([`MembershipSet::grid`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Grid<T> {
+    /// A uniform grid, with its constants: one `exp` per input.
+    Uniform(UniformGrid<T>),
+    /// Any other grid: one `exp` per membership (log-sum-exp).
+    General,
+}
+
 /// A [`MembershipSet`] ready for evaluation.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Prepared<'a, T, const K: usize> {
@@ -287,6 +313,27 @@ impl<T: Real, const K: usize> Prepared<'_, T, K> {
 pub trait FuzzyBasis<T: Real, const NB: usize> {
     /// Writes the basis vector for pose `xi` and velocity `xi_dot` into `out`.
     fn basis_into(&self, xi: &Vector3<T>, xi_dot: &Vector3<T>, out: &mut SVector<T, NB>);
+
+    /// What the basis derives from its memberships once: the grids of its pose and
+    /// velocity sets ([`MembershipSet::grid`]). A controller computes them when it is
+    /// built and passes them to [`Self::basis_with`] at every step. The default derives
+    /// nothing.
+    fn grids(&self) -> [Grid<T>; 2] {
+        [Grid::General, Grid::General]
+    }
+
+    /// [`Self::basis_into`] with the grids of [`Self::grids`] (the default ignores them).
+    #[inline]
+    fn basis_with(
+        &self,
+        grids: &[Grid<T>; 2],
+        xi: &Vector3<T>,
+        xi_dot: &Vector3<T>,
+        out: &mut SVector<T, NB>,
+    ) {
+        let _ = grids;
+        self.basis_into(xi, xi_dot, out);
+    }
 
     /// Checks the membership data.
     fn validate(&self) -> Result<(), ParamError>;
@@ -328,13 +375,29 @@ impl<T: Real, const P: usize, const V: usize, const NB: usize> FuzzyBasis<T, NB>
 {
     #[inline]
     fn basis_into(&self, xi: &Vector3<T>, xi_dot: &Vector3<T>, out: &mut SVector<T, NB>) {
+        let grids = <Self as FuzzyBasis<T, NB>>::grids(self);
+        self.basis_with(&grids, xi, xi_dot, out);
+    }
+
+    fn grids(&self) -> [Grid<T>; 2] {
+        [self.position.grid(), self.velocity.grid()]
+    }
+
+    #[inline]
+    fn basis_with(
+        &self,
+        grids: &[Grid<T>; 2],
+        xi: &Vector3<T>,
+        xi_dot: &Vector3<T>,
+        out: &mut SVector<T, NB>,
+    ) {
         const {
             assert!(
                 NB == 3 * P * V && P > 0 && V > 0,
                 "PerAxisFls needs P, V ≥ 1 and NB = 3·P·V"
             )
         };
-        let (pos, vel) = (self.position.prepare(), self.velocity.prepare());
+        let (pos, vel) = (self.position.with(&grids[0]), self.velocity.with(&grids[1]));
         let axes = out
             .as_mut_slice()
             .chunks_exact_mut(P * V)
@@ -385,8 +448,23 @@ impl<T: Real, const P: usize, const V: usize, const NB: usize> FuzzyBasis<T, NB>
     for FullGridFls<T, P, V>
 {
     fn basis_into(&self, xi: &Vector3<T>, xi_dot: &Vector3<T>, out: &mut SVector<T, NB>) {
+        let grids = <Self as FuzzyBasis<T, NB>>::grids(self);
+        self.basis_with(&grids, xi, xi_dot, out);
+    }
+
+    fn grids(&self) -> [Grid<T>; 2] {
+        [self.position.grid(), self.velocity.grid()]
+    }
+
+    fn basis_with(
+        &self,
+        grids: &[Grid<T>; 2],
+        xi: &Vector3<T>,
+        xi_dot: &Vector3<T>,
+        out: &mut SVector<T, NB>,
+    ) {
         const { assert!(NB == P * P * P * V * V * V, "FullGridFls needs NB = P³·V³") };
-        let (pos, vel) = (self.position.prepare(), self.velocity.prepare());
+        let (pos, vel) = (self.position.with(&grids[0]), self.velocity.with(&grids[1]));
         let p = [pos.eval(xi[0]), pos.eval(xi[1]), pos.eval(xi[2])];
         let v = [
             vel.eval(xi_dot[0]),
@@ -425,6 +503,37 @@ impl<T: Real, const P: usize, const V: usize, const NB: usize> FuzzyBasis<T, NB>
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// The grids computed once give the same basis as the ones derived at every call,
+    /// for the paper's (uniform) and a non-uniform set, on both bases.
+    #[test]
+    fn basis_with_precomputed_grids_is_basis_into() {
+        let mut uneven = PerAxisFls::<f64, 5, 3>::paper();
+        uneven.position.centres[1] = -0.25;
+        for fls in [PerAxisFls::<f64, 5, 3>::paper(), uneven] {
+            let grids = <PerAxisFls<f64, 5, 3> as FuzzyBasis<f64, 45>>::grids(&fls);
+            let full = FullGridFls {
+                position: fls.position,
+                velocity: fls.velocity,
+            };
+            let full_grids = <FullGridFls<f64, 5, 3> as FuzzyBasis<f64, 3375>>::grids(&full);
+            assert_eq!(grids, full_grids);
+            let mut rng = crate::rng::SplitMix64::new(11);
+            for _ in 0..100 {
+                let xi = Vector3::from_fn(|_, _| rng.uniform(-1.5, 1.5));
+                let xd = Vector3::from_fn(|_, _| rng.uniform(-1.5, 1.5));
+                let (mut a, mut b) = (SVector::<f64, 45>::zeros(), SVector::<f64, 45>::zeros());
+                fls.basis_into(&xi, &xd, &mut a);
+                fls.basis_with(&grids, &xi, &xd, &mut b);
+                assert_eq!(a, b);
+            }
+        }
+        assert!(matches!(
+            PerAxisFls::<f64, 5, 3>::paper().position.grid(),
+            Grid::Uniform(_)
+        ));
+        assert_eq!(uneven.position.grid(), Grid::General);
+    }
 
     #[test]
     fn paper_grid_matches_eq_48() {

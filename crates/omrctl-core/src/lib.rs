@@ -17,7 +17,7 @@ pub mod scalar;
 pub use adapt::{Estimates, Realisation};
 pub use controller::{Controller, Input, Output, PaperController, State, TickClock};
 pub use error::{ParamError, StepError};
-pub use fls::{FullGridFls, FuzzyBasis, MembershipSet, PerAxisFls};
+pub use fls::{FullGridFls, FuzzyBasis, Grid, MembershipSet, PerAxisFls};
 pub use model::RobotModel;
 pub use params::{
     AdaptParams, CastFls, FunnelParams, GuardParams, InitParams, LawParams, Leak, PaperCase,
