@@ -309,18 +309,25 @@ fn implicit<T: Real>(
         leak,
         centre,
     );
-    let w_bar = gs * (leak * hg * (one + k.gamma_2));
-    let fls_bar = sig.fls * leak + w_bar * sig.y_b_sq;
-    let pred_bar = sig.y_a_t.mul_vec(&times_u(theta_a_hat, &sig.u)) + fls_bar + sig.psi;
-    let rhs = *s_hat + (sig.g_inv.component_mul(&pred_bar) + sig.s * k.beta) * h;
-    let d = (sig.y_a_t.gram_diagonal() * sig.u.norm_squared()).add_scalar(sig.y_b_sq);
-    let diag_a = sig
-        .g_inv
-        .component_mul(&sig.g_inv)
-        .component_mul(&d)
-        .map(|x| one + h * k.beta + x * (h * kappa));
-    let s_new = rhs.component_div(&diag_a);
-    let gsh = sig.g_inv.component_mul(&s_new);
+    // The diagonal solve, axis by axis (one loop, not one per vector operation: at
+    // opt-level "s" each of those is a loop of its own).
+    let cw = leak * hg * (one + k.gamma_2);
+    let ya_u = sig.y_a_t.mul_vec(&times_u(theta_a_hat, &sig.u));
+    let d0 = sig.u.norm_squared();
+    let gram = sig.y_a_t.gram_diagonal();
+    let (one_hb, hk) = (one + h * k.beta, h * kappa);
+    let (mut w_bar, mut s_new, mut gsh) = (gs, gs, gs);
+    for i in 0..3 {
+        let gi = sig.g_inv[i];
+        w_bar[i] = gs[i] * cw;
+        let fls_bar = sig.fls[i] * leak + w_bar[i] * sig.y_b_sq;
+        let pred_bar = ya_u[i] + fls_bar + sig.psi[i];
+        let rhs = s_hat[i] + (gi * pred_bar + sig.s[i] * k.beta) * h;
+        let d = gram[i] * d0 + sig.y_b_sq;
+        let diag_a = one_hb + gi * gi * d * hk;
+        s_new[i] = rhs / diag_a;
+        gsh[i] = gi * s_new[i];
+    }
     // ϑ̂_a⁺ = ϑ̄_a − κ Y_a G⁻¹ŝ⁺ uᵀ.
     let b = sig.y_a_t.tr_mul_vec(&gsh);
     for (col, &uj) in theta_a_hat

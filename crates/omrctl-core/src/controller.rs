@@ -555,10 +555,18 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             &input.xi_d_dot,
             &input.xi_d_ddot,
         ];
-        for (v, names) in vecs.iter().zip(INPUT_FIELDS.iter()) {
-            for i in 0..3 {
-                if !v[i].is_finite() {
-                    return Err(StepError::NonFinite { field: names[i] });
+        // One branch-free sum of x·0 (NaN iff some input is not finite); the scan that
+        // names the field runs only then.
+        let zero = T::zero();
+        let sum = vecs
+            .iter()
+            .fold(zero, |acc, v| acc + v[0] * zero + v[1] * zero + v[2] * zero);
+        if sum != zero {
+            for (v, names) in vecs.iter().zip(INPUT_FIELDS.iter()) {
+                for i in 0..3 {
+                    if !v[i].is_finite() {
+                        return Err(StepError::NonFinite { field: names[i] });
+                    }
                 }
             }
         }
