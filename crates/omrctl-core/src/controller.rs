@@ -337,6 +337,18 @@ const INPUT_FIELDS: [[&str; 3]; 5] = [
     ["xi_d_ddot[0]", "xi_d_ddot[1]", "xi_d_ddot[2]"],
 ];
 
+/// `max_i |v_i|`, written out (nalgebra's `amax` is a loop at opt-level "s").
+#[inline(always)]
+fn amax3<T: Real>(v: &Vector3<T>) -> T {
+    let (a, b, c) = (v[0].abs(), v[1].abs(), v[2].abs());
+    let m = if a > b { a } else { b };
+    if m > c {
+        m
+    } else {
+        c
+    }
+}
+
 /// Which law the step runs (D8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Mode {
@@ -595,7 +607,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         if guarded && funnel_tr.violated {
             Mode::Recovering
         } else if guarded
-            && (funnel_tr.x.amax() >= p.guard.x_freeze || self.state.u_prev.amax() >= p.law.u_max)
+            && (amax3(&funnel_tr.x) >= p.guard.x_freeze || amax3(&self.state.u_prev) >= p.law.u_max)
         {
             Mode::Frozen
         } else {
@@ -696,13 +708,16 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         } else {
             (T::one(), T::one() / det)
         };
-        let eta_hat = if self.derived.eta_prior {
-            fls + reg.eta_known
-        } else {
-            *fls
-        };
-        let eta_psi = eta_hat + tr.psi;
-        let v = tr.big_g.component_mul(&tr.s) * p.law.k_s + eta_psi;
+        // η̂, η̂ + ψ and v = k_s G s + η̂ + ψ axis by axis (one loop, not one per vector
+        // operation).
+        let (mut eta_hat, mut eta_psi, mut v) = (*fls, *fls, *fls);
+        for i in 0..3 {
+            if self.derived.eta_prior {
+                eta_hat[i] = fls[i] + reg.eta_known[i];
+            }
+            eta_psi[i] = eta_hat[i] + tr.psi[i];
+            v[i] = tr.big_g[i] * tr.s[i] * p.law.k_s + eta_psi[i];
+        }
         let u_a = law::adaptive_share(&b_hat, &v, q_over_det);
         let cap = law::sampled_gain_cap(dt, p.law.b_max, g_inv);
         let (u_s, gain_capped) = law::sliding_term(
