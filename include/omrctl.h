@@ -67,13 +67,14 @@
 /**
  * Bumped whenever a type or a function's meaning changes; see `OMRCTL_ABI_CHECK()`.
  * 2: every parameter, the tick counter input, `switch_`, the robot model.
+ * 3: `omrctl_controller` is 288 words (the step's scratch basis and grid constants).
  */
-#define OMRCTL_ABI_VERSION 2
+#define OMRCTL_ABI_VERSION 3
 
 /**
  * Size of `omrctl_controller` in 64-bit words.
  */
-#define OMRCTL_CONTROLLER_WORDS 256
+#define OMRCTL_CONTROLLER_WORDS 288
 
 /**
  * Number of fuzzy rules (length of the basis `Y_b`).

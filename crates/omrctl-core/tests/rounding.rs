@@ -265,3 +265,143 @@ fn one_exponential_basis_against_the_general_path_in_closed_loop() {
         }
     }
 }
+
+/// The recommended preset (the nominal-model prior, D9), where the adaptive law carries
+/// the control: its figures recorded on the core of `ba91a50`, before issue 12's
+/// structural phase (one read and one write of ϑ̂_b, the diagonal solve, the sparse
+/// `Y_aᵀ`), Case 1 and 2 at 200 Hz and 1 kHz, `(case, rate, f64 figures, f32 figures)`.
+const REF_RECOMMENDED: [(PaperCase, f64, [f64; 4], [f64; 4]); 4] = [
+    (
+        PaperCase::Case1,
+        200.0,
+        [
+            2.3159753638006846e-6,
+            0.09891410578059082,
+            0.8022674439744626,
+            3.8863559721810184,
+        ],
+        [
+            2.3161647351043723e-6,
+            0.09891412223180233,
+            0.8022674152240087,
+            3.8868236541748047,
+        ],
+    ),
+    (
+        PaperCase::Case1,
+        1000.0,
+        [
+            5.645574951418375e-7,
+            0.09759336896033717,
+            0.8023270516001243,
+            3.8660494600469786,
+        ],
+        [
+            5.637620699161516e-7,
+            0.0975933992535886,
+            0.8023270310207735,
+            3.8637704849243164,
+        ],
+    ),
+    (
+        PaperCase::Case2,
+        200.0,
+        [
+            2.3235282548576302e-6,
+            0.09863383225731953,
+            0.8105076338676032,
+            3.8820890177007614,
+        ],
+        [
+            2.323325019235786e-6,
+            0.09863383288655969,
+            0.8105076483374108,
+            3.882479667663574,
+        ],
+    ),
+    (
+        PaperCase::Case2,
+        1000.0,
+        [
+            4.6667900596520853e-7,
+            0.09716719385160828,
+            0.8105805899849023,
+            3.8290025925310474,
+        ],
+        [
+            4.657683249934869e-7,
+            0.09716719813306447,
+            0.8105805782166595,
+            3.826829195022583,
+        ],
+    ),
+];
+
+fn recommended<T: Real>(case: PaperCase) -> PaperParams<T> {
+    PaperParams::<T>::recommended(case, &omrctl_core::RobotModel::paper())
+}
+
+/// The figures with the initial pose moved by `dx`.
+fn figures_from<T: Real>(p: PaperParams<T>, rate: f64, dx: [f64; 3]) -> [f64; 4] {
+    let mut sc = Scenario::paper(rate, DURATION);
+    for (x, d) in sc.xi0.iter_mut().zip(dx) {
+        *x += d;
+    }
+    let r = sc.run(p);
+    assert!(r.all_finite && r.errors == 0, "{r:?}");
+    [r.tail_max_e, r.iae, r.max_ratio, r.final_det]
+}
+
+/// The largest relative change of each figure when one coordinate of ξ(0) moves by one
+/// ulp of the controller's scalar (the recommended preset starts from ϑ̂_b(0) = 0, so the
+/// weights cannot be nudged as above).
+fn one_ulp_sensitivity_pose<T: Real>(case: PaperCase, rate: f64, base: [f64; 4]) -> [f64; 4] {
+    let ulp: f64 = T::default_epsilon().to_subset().unwrap_or(f64::EPSILON) * 0.1;
+    let mut worst = [0.0f64; 4];
+    for k in 0..3 {
+        let mut dx = [0.0; 3];
+        dx[k] = ulp;
+        let f = figures_from(recommended::<T>(case), rate, dx);
+        for q in 0..4 {
+            worst[q] = worst[q].max(rel(f[q], base[q]));
+        }
+    }
+    worst
+}
+
+/// Tolerances (relative): f64 1e-9 for every figure (measured: at most 1.6e-12); f32
+/// 1e-4 for the IAE, 1e-6 for the ratio, 1e-3 for det, as for the paper preset (measured:
+/// at most 3.5e-7, 0 and 7.5e-5), and 1e-2
+/// for the tail. The f32 tails are 0.5–2.3 µm, 4–20 ulps of the 1 m pose: the rounding of
+/// the step moves them by hundredths of an ulp (measured: 2.3e-3 relative on Case 2 at
+/// 1 kHz, 1.1e-9 m), so 1e-2 is 0.04 ulp there. Ten times the sensitivity to one ulp of
+/// ξ(0) where that is larger (it is not: at most 2e-4), capped at 3e-2 as above.
+#[test]
+fn recommended_preset_figures_move_within_tolerance() {
+    fn check_one<T: Real>(
+        case: PaperCase,
+        rate: f64,
+        want: [f64; 4],
+        base_tol: [f64; 4],
+        name: &str,
+    ) {
+        let got = figures_from(recommended::<T>(case), rate, [0.0; 3]);
+        let sens = one_ulp_sensitivity_pose::<T>(case, rate, got);
+        println!("recommended {name} ({case:?}, {rate:.1}, {got:?}), one-ulp sensitivity {sens:?}");
+        for q in 0..4 {
+            let tol = base_tol[q].max(10.0 * sens[q]).min(MAX_TOL);
+            let d = rel(got[q], want[q]);
+            assert!(
+                d <= tol,
+                "recommended {name} {case:?} {rate} Hz: {} {} vs {} before: {d:e} > {tol:e}",
+                NAMES[q],
+                got[q],
+                want[q]
+            );
+        }
+    }
+    for &(case, rate, want64, want32) in &REF_RECOMMENDED {
+        check_one::<f64>(case, rate, want64, [1e-9; 4], "f64");
+        check_one::<f32>(case, rate, want32, [1e-2, 1e-4, 1e-6, 1e-3], "f32");
+    }
+}

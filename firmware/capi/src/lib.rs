@@ -94,9 +94,10 @@ pub const OMRCTL_LEAK_PRIOR: u32 = 1;
 
 /// Bumped whenever a type or a function's meaning changes; see `OMRCTL_ABI_CHECK()`.
 /// 2: every parameter, the tick counter input, `switch_`, the robot model.
-pub const OMRCTL_ABI_VERSION: u32 = 2;
+/// 3: `omrctl_controller` is 288 words (the step's scratch basis and grid constants).
+pub const OMRCTL_ABI_VERSION: u32 = 3;
 /// Size of `omrctl_controller` in 64-bit words.
-pub const OMRCTL_CONTROLLER_WORDS: usize = 256;
+pub const OMRCTL_CONTROLLER_WORDS: usize = 288;
 /// Number of fuzzy rules (length of the basis `Y_b`).
 pub const OMRCTL_RULES: usize = 45;
 /// Elements of a 6×3 matrix (ϑ̂_a and its prior and bounds).

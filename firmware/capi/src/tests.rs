@@ -968,7 +968,7 @@ fn abi_check_and_status_names() {
         OMRCTL_ERR_ABI
     );
     eprintln!("omrctl-c: sizes {sizes:?}");
-    assert_eq!(sizes, [2048, 64, 124, 664, 1036, 80]);
+    assert_eq!(sizes, [2304, 64, 124, 664, 1036, 80]);
     let mut names = Vec::new();
     for st in 0..=11 {
         // SAFETY: a static NUL-terminated string.
