@@ -128,7 +128,6 @@ macro_rules! output_checks {
 for_each_output!(output_checks);
 
 /// Every number of an output field is finite (a flag always is), by kind.
-/// Every number of an output field is finite (a flag always is), by kind.
 mod finite {
     use crate::scalar::Real;
     use nalgebra::Vector3;
@@ -530,11 +529,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // The state's other parts are finite by now: ŝ, u and u_a are outputs, κ ∈ (0, 1]
         // and the clock is a sum of checked intervals; every entry of ϑ̂_b⁺ is finite
         // when its bound is below half the largest finite value.
-        let bound = match &rank_one {
+        let b_bound = match &rank_one {
             Some(b) => b.bound(self.theta_b_bound, y_b_sq.sqrt()),
             None => self.theta_b_bound,
         };
-        if bound.partial_cmp(&half_max::<T>()) != Some(core::cmp::Ordering::Less) {
+        if b_bound.partial_cmp(&half_max::<T>()) != Some(core::cmp::Ordering::Less) {
             return Err(StepError::Overflow { field: "estimates" });
         }
 
@@ -542,8 +541,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let state = &mut self.state;
         if let Some(b) = &rank_one {
             b.apply(&mut state.est.theta_b_hat, &self.y_b);
-            self.theta_b_bound = if bound < half_max::<T>() * c(BOUND_RECOMPUTE) {
-                bound
+            self.theta_b_bound = if b_bound < half_max::<T>() * c(BOUND_RECOMPUTE) {
+                b_bound
             } else {
                 adapt::amax(&state.est.theta_b_hat)
             };
