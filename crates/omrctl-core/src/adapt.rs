@@ -457,35 +457,48 @@ mod tests {
         }
     }
 
-    /// The closed-form solve must satisfy the backward-Euler equations it claims to solve.
+    /// `est + h f(at)`: one Euler step from `est` with the dense right-hand sides of (35)
+    /// and (37) evaluated at the estimates `at` (the centre of the σ-modification is
+    /// `k.centre`, else 0).
+    fn euler_from(
+        k: &AdaptGains<'_, f64>,
+        est: &Estimates<f64, 4>,
+        at: &Estimates<f64, 4>,
+        y: &SMatrix<f64, 3, 6>,
+        yb: &SVector<f64, 4>,
+        b: &Base,
+    ) -> Estimates<f64, 4> {
+        let s_tilde = b.s - at.s_hat;
+        let gs = b.g_inv.component_mul(&b.s);
+        let gst = b.g_inv.component_mul(&s_tilde);
+        let y_a = y.transpose();
+        let pred = y * (at.theta_a_hat * b.u) + at.theta_b_hat.tr_mul(yb) + b.psi;
+        let c0 = k.centre.copied().unwrap_or_else(SMatrix::zeros);
+        let da = (y_a * gs) * b.q_u_a.transpose() + (y_a * gst) * b.u.transpose() * k.gamma_2
+            - (at.theta_a_hat - c0) * k.sigma_1;
+        let db = yb * (gs + gst * k.gamma_2).transpose() - at.theta_b_hat * k.sigma_1;
+        Estimates {
+            s_hat: est.s_hat + (b.g_inv.component_mul(&pred) + s_tilde * k.beta) * b.dt,
+            theta_a_hat: est.theta_a_hat + da * k.gamma_1 * b.dt,
+            theta_b_hat: est.theta_b_hat + db * k.gamma_1 * b.dt,
+        }
+    }
+
+    fn assert_estimates_eq(a: &Estimates<f64, 4>, b: &Estimates<f64, 4>) {
+        assert_relative_eq!(a.s_hat, b.s_hat, epsilon = 1e-12);
+        assert_relative_eq!(a.theta_a_hat, b.theta_a_hat, epsilon = 1e-12);
+        assert_relative_eq!(a.theta_b_hat, b.theta_b_hat, epsilon = 1e-12);
+    }
+
+    /// The closed-form solve must satisfy the backward-Euler equations it claims to solve:
+    /// `x⁺ = x + h f(x⁺)` (the composite and σ terms at the new estimates).
     #[test]
     fn implicit_step_satisfies_backward_euler_equations() {
         let (k, est, y, yb) = setup();
         let sig = base();
         let mut n = est;
         full_step(Realisation::Implicit, &k, &mut n, &y, &yb, &sig);
-        // Evaluate the right-hand sides at the *new* estimates (for the composite and σ
-        // terms) and check x⁺ = x + h f(x⁺).
-        let s_tilde = sig.s - n.s_hat;
-        let gs = sig.g_inv.component_mul(&sig.s);
-        let gst = sig.g_inv.component_mul(&s_tilde);
-        let y_a = y.transpose();
-        let pred = y * (n.theta_a_hat * sig.u) + n.theta_b_hat.tr_mul(&yb) + sig.psi;
-        let s_hat = est.s_hat + (sig.g_inv.component_mul(&pred) + s_tilde * k.beta) * sig.dt;
-        let da = (y_a * gs) * sig.q_u_a.transpose() + (y_a * gst) * sig.u.transpose() * k.gamma_2
-            - n.theta_a_hat * k.sigma_1;
-        let db = yb * (gs + gst * k.gamma_2).transpose() - n.theta_b_hat * k.sigma_1;
-        assert_relative_eq!(n.s_hat, s_hat, epsilon = 1e-12);
-        assert_relative_eq!(
-            n.theta_a_hat,
-            est.theta_a_hat + da * k.gamma_1 * sig.dt,
-            epsilon = 1e-12
-        );
-        assert_relative_eq!(
-            n.theta_b_hat,
-            est.theta_b_hat + db * k.gamma_1 * sig.dt,
-            epsilon = 1e-12
-        );
+        assert_estimates_eq(&n, &euler_from(&k, &est, &n, &y, &yb, &sig));
     }
 
     /// Forward Euler is `x⁺ = x + h f(x)` with every right-hand side at the old estimates
@@ -499,31 +512,7 @@ mod tests {
             let b = base();
             let mut n = est;
             full_step(Realisation::ForwardEuler, &k, &mut n, &y, &yb, &b);
-            let s_tilde = b.s - est.s_hat;
-            let gs = b.g_inv.component_mul(&b.s);
-            let gst = b.g_inv.component_mul(&s_tilde);
-            let y_a = y.transpose();
-            let pred = y * (est.theta_a_hat * b.u) + est.theta_b_hat.tr_mul(&yb) + b.psi;
-            let s_hat = est.s_hat + (b.g_inv.component_mul(&pred) + s_tilde * k.beta) * b.dt;
-            let c0 = if with_centre {
-                centre
-            } else {
-                SMatrix::zeros()
-            };
-            let da = (y_a * gs) * b.q_u_a.transpose() + (y_a * gst) * b.u.transpose() * k.gamma_2
-                - (est.theta_a_hat - c0) * k.sigma_1;
-            let db = yb * (gs + gst * k.gamma_2).transpose() - est.theta_b_hat * k.sigma_1;
-            assert_relative_eq!(n.s_hat, s_hat, epsilon = 1e-12);
-            assert_relative_eq!(
-                n.theta_a_hat,
-                est.theta_a_hat + da * k.gamma_1 * b.dt,
-                epsilon = 1e-12
-            );
-            assert_relative_eq!(
-                n.theta_b_hat,
-                est.theta_b_hat + db * k.gamma_1 * b.dt,
-                epsilon = 1e-12
-            );
+            assert_estimates_eq(&n, &euler_from(&k, &est, &est, &y, &yb, &b));
         }
     }
 
@@ -537,17 +526,7 @@ mod tests {
         let sig = base();
         let mut n = est;
         full_step(Realisation::Implicit, &k, &mut n, &y, &yb, &sig);
-        let s_tilde = sig.s - n.s_hat;
-        let gs = sig.g_inv.component_mul(&sig.s);
-        let gst = sig.g_inv.component_mul(&s_tilde);
-        let y_a = y.transpose();
-        let da = (y_a * gs) * sig.q_u_a.transpose() + (y_a * gst) * sig.u.transpose() * k.gamma_2
-            - (n.theta_a_hat - centre) * k.sigma_1;
-        assert_relative_eq!(
-            n.theta_a_hat,
-            est.theta_a_hat + da * k.gamma_1 * sig.dt,
-            epsilon = 1e-12
-        );
+        assert_estimates_eq(&n, &euler_from(&k, &est, &n, &y, &yb, &sig));
         // Without excitation the estimate decays to the centre, not to zero.
         let mut e = est;
         let quiet = Base {
