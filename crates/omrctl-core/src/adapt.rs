@@ -118,8 +118,14 @@ impl<T: Real> RankOne<T> {
     #[inline]
     pub fn apply<const NB: usize>(&self, theta_b: &mut SMatrix<T, NB, 3>, y_b: &SVector<T, NB>) {
         let (scale, w) = (self.scale, self.w);
-        let (c0, rest) = theta_b.as_mut_slice().split_at_mut(NB);
-        let (c1, c2) = rest.split_at_mut(NB);
+        // The three columns (column-major storage); chunks, not `split_at`, so that no
+        // panic path is compiled in.
+        let mut cols = theta_b.as_mut_slice().chunks_exact_mut(NB);
+        let (c0, c1, c2) = (
+            cols.next().unwrap_or_default(),
+            cols.next().unwrap_or_default(),
+            cols.next().unwrap_or_default(),
+        );
         let rows = c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut());
         for (((t0, t1), t2), &y) in rows.zip(y_b.as_slice()) {
             *t0 = *t0 * scale + y * w[0];
@@ -136,8 +142,12 @@ pub fn fls_output<T: Real, const NB: usize>(
     theta_b: &SMatrix<T, NB, 3>,
     y_b: &SVector<T, NB>,
 ) -> (Vector3<T>, T) {
-    let (c0, rest) = theta_b.as_slice().split_at(NB);
-    let (c1, c2) = rest.split_at(NB);
+    let mut cols = theta_b.as_slice().chunks_exact(NB);
+    let (c0, c1, c2) = (
+        cols.next().unwrap_or_default(),
+        cols.next().unwrap_or_default(),
+        cols.next().unwrap_or_default(),
+    );
     let (mut a0, mut a1, mut a2, mut sq) = (T::zero(), T::zero(), T::zero(), T::zero());
     for (((&t0, &t1), &t2), &y) in c0.iter().zip(c1).zip(c2).zip(y_b.as_slice()) {
         a0 += t0 * y;

@@ -143,7 +143,9 @@ impl<T: Real> YaT<T> {
         let mut out = Matrix3::zeros();
         for (j, col) in m.as_slice().chunks_exact(6).enumerate() {
             let mut x = [T::zero(); 6];
-            x.copy_from_slice(col);
+            for (xi, &c) in x.iter_mut().zip(col) {
+                *xi = c;
+            }
             let v = self.mul_vec(&x);
             for i in 0..3 {
                 out[(i, j)] = v[i];
