@@ -2,13 +2,12 @@
 m and J, wheel placement, and the motor law (9) with and without electrical lag.
 
 The golden-file and geometry tests need no MuJoCo; the others skip without it.
-Regenerate the golden file with ``OMRCTL_BLESS=1 pytest tests/test_mujoco_model.py``.
+Regenerate the golden file with ``scripts/codegen``.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -45,12 +44,8 @@ def test_the_core_package_never_imports_mujoco() -> None:
 
 
 def test_golden_file_is_what_the_generator_writes() -> None:
-    text = mjcf()
-    if os.environ.get("OMRCTL_BLESS") == "1":
-        golden_path().write_text(text, encoding="utf-8")
-    assert golden_xml() == text, (
-        "omr_paper.xml differs from mjcf(); if the change is meant, regenerate it with "
-        "OMRCTL_BLESS=1 pytest tests/test_mujoco_model.py"
+    assert golden_xml() == mjcf(), (
+        "omr_paper.xml differs from mjcf(); if the change is meant, regenerate it with scripts/codegen"
     )
 
 

@@ -1,5 +1,7 @@
-# Hand-written stubs of the compiled module omrctl._omrctl (crates/omrctl-py).
-# tests/test_stubs.py checks them against the built module with mypy.stubtest.
+# Stubs of the compiled module omrctl._omrctl (crates/omrctl-py). The blocks between
+# `# <name>` and `# </name>` are generated from the core's tables (scripts/codegen); the
+# rest is written by hand. tests/test_stubs.py checks all of it against the built module
+# with mypy.stubtest.
 
 from collections.abc import Sequence
 from typing import Any, ClassVar, Literal, Union, final

@@ -175,8 +175,7 @@ fn params_rs() -> String {
     let mut s = String::from(
         "//! `omrctl_params`, generated from the core's parameter table (`omrctl_core::for_each_param!`)\n\
          //! and `C_ONLY_PARAMS` by the test `generated_sources_are_up_to_date`:\n\
-         //! `OMRCTL_BLESS=1 /usr/bin/cargo test -p omrctl-c` (in firmware/) rewrites this file and\n\
-         //! then include/omrctl.h. Do not edit.\n\
+         //! `scripts/codegen` rewrites this file and then include/omrctl.h. Do not edit.\n\
          \n\
          use super::{OMRCTL_THETA_A_LEN, OMRCTL_THETA_B_LEN};\n\
          \n\
@@ -226,9 +225,8 @@ fn generated_sources_are_up_to_date() {
     }
     assert!(
         std::fs::read_to_string(&params_path).unwrap_or_default() == params,
-        "firmware/capi/src/params.rs is out of date with the core's table: regenerate it with\n  \
-         OMRCTL_BLESS=1 /usr/bin/cargo test -p omrctl-c   (in firmware/, twice: the second run\n  \
-         compiles the new struct and regenerates include/omrctl.h from it)"
+        "firmware/capi/src/params.rs is out of date with the core's table: regenerate it \
+         (and include/omrctl.h) with scripts/codegen"
     );
     let generated = header();
     if bless {
@@ -237,8 +235,8 @@ fn generated_sources_are_up_to_date() {
     }
     assert!(
         std::fs::read(&header_path).unwrap_or_default() == generated,
-        "include/omrctl.h is out of date with firmware/capi/src: regenerate it with\n  \
-         OMRCTL_BLESS=1 /usr/bin/cargo test -p omrctl-c   (in firmware/)\nand commit it"
+        "include/omrctl.h is out of date with firmware/capi/src: regenerate it with \
+         scripts/codegen and commit it"
     );
 }
 

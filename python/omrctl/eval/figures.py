@@ -235,7 +235,7 @@ def plot_traces(
         ax.plot(tr.t[w], tr.e[w, 0], color=_COLOURS[key], lw=1.0, label="$e_1$")
         ax.plot(tr.t[w], tr.rho[w, 0], "k--", lw=0.8)
         ax.plot(tr.t[w], -tr.rho[w, 0], "k--", lw=0.8)
-        lim = 1.3 * float(tr.rho[w, 0].max())
+        lim = 1.3 * float(np.max(tr.rho[w, 0]))
         ax.set_ylim(-lim, lim)
         if CONTROLLERS[key].kind == "core":
             twin = ax.twinx()
