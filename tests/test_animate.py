@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +16,32 @@ import omrctl
 from omrctl.animate import animate, ffmpeg_available, frame_indices, robot_outline, write_video
 from omrctl.plant import PHI, PlantParams
 from omrctl.sim import SimResult
+
+_GL_PROBE = (
+    "import omrctl.mujoco, mujoco; "
+    "mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 8, 8).close()"
+)
+
+
+def _require(missing: str | None) -> None:
+    """Skip with the reason where a system dependency is missing, except under
+    OMRCTL_REQUIRE_SYSTEM_DEPS=1 (scripts/test installs them and sets it), where it fails."""
+    if missing is None:
+        return
+    if os.environ.get("OMRCTL_REQUIRE_SYSTEM_DEPS") == "1":
+        pytest.fail(missing)
+    pytest.skip(missing)
+
+
+@pytest.fixture(scope="module")
+def offscreen_gl() -> None:
+    """An offscreen OpenGL context can be opened (probed once, in a child process).
+
+    Errors of the renderer itself are never turned into skips: only this probe decides.
+    """
+    probe = subprocess.run([sys.executable, "-c", _GL_PROBE], capture_output=True, text=True, timeout=120)
+    why = "no offscreen OpenGL here: " + (probe.stderr.strip().splitlines() or ["?"])[-1]
+    _require(None if probe.returncode == 0 else why)
 
 
 @pytest.fixture(scope="module")
@@ -66,22 +94,24 @@ def test_bad_paths_and_settings_are_refused(run: SimResult, tmp_path: Path) -> N
         animate(run, tmp_path / "run.gif", dpi=0)
     with pytest.raises(ValueError, match="no frames"):
         write_video(iter([]), tmp_path / "empty.gif", 10.0)
-    if not ffmpeg_available():
-        with pytest.raises(RuntimeError, match="ffmpeg"):
-            animate(run, tmp_path / "run.mp4")
 
 
-@pytest.mark.skipif(not ffmpeg_available(), reason="ffmpeg is not on PATH (needed for .mp4)")
+
+def test_mp4_without_ffmpeg_says_so(run: SimResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(omrctl.animate, "ffmpeg_available", lambda: False)
+    with pytest.raises(RuntimeError, match="ffmpeg"):
+        animate(run, tmp_path / "run.mp4")
+    assert not (tmp_path / "run.mp4").exists()
+
+
 def test_mp4_when_ffmpeg_is_there(run: SimResult, tmp_path: Path) -> None:
+    _require(None if ffmpeg_available() else "ffmpeg is not on PATH (needed for .mp4)")
     path = animate(run, tmp_path / "run.mp4", fps=10.0, dpi=50, progress=False)
     assert path.stat().st_size > 1000
 
 
+@pytest.mark.usefixtures("offscreen_gl")
 def test_mujoco_clip_renders_the_recorded_poses(tmp_path: Path) -> None:
-    """Skips where there is no offscreen OpenGL, unless OMRCTL_REQUIRE_GL=1 (CI)."""
-    import omrctl.mujoco  # before mujoco itself: picks MUJOCO_GL=egl when headless
-
-    pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed")
     from omrctl.mujoco import MujocoPlant
     from omrctl.mujoco.render import render_clip
 
@@ -89,13 +119,8 @@ def test_mujoco_clip_renders_the_recorded_poses(tmp_path: Path) -> None:
     omrctl.simulate(omrctl.Controller(omrctl.Params.paper(1)), plant=plant.single(),  # type: ignore[arg-type]
                     xi0=(0.1, 0.1, 0.1), duration=1.0, progress=False)
     assert len(plant.recorded_t) == 11
-    try:
-        path = render_clip(plant, tmp_path / "clip.gif", width=160, height=120, progress=False,
-                           reference_xy=[[0.5, 0.0], [0.0, 0.5]])
-    except RuntimeError as exc:  # no offscreen OpenGL on this machine
-        if os.environ.get("OMRCTL_REQUIRE_GL") == "1":
-            raise
-        pytest.skip(str(exc))
+    path = render_clip(plant, tmp_path / "clip.gif", width=160, height=120, progress=False,
+                       reference_xy=[[0.5, 0.0], [0.0, 0.5]])
     with Image.open(path) as im:
         assert im.n_frames == 11 and im.size == (160, 120)
         im.seek(0)
@@ -133,18 +158,11 @@ def test_command_animates_a_saved_run_or_runs_a_case(run: SimResult, tmp_path: P
         _cli(["--fps", "0"])
 
 
+@pytest.mark.usefixtures("offscreen_gl")
 def test_command_runs_and_renders_on_mujoco(tmp_path: Path) -> None:
-    import omrctl.mujoco  # noqa: F401  (before mujoco: picks MUJOCO_GL=egl when headless)
-
-    pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed")
     argv = ["--plant", "mujoco", "--duration", "0.5", "--fps", "4", "--out", str(tmp_path / "top.gif"),
             "--render", str(tmp_path / "clip.gif"), "--no-progress"]
-    try:
-        assert _cli(argv) == 0
-    except RuntimeError as exc:
-        if os.environ.get("OMRCTL_REQUIRE_GL") == "1":
-            raise
-        pytest.skip(str(exc))
+    assert _cli(argv) == 0
     for name in ("top.gif", "clip.gif"):
         with Image.open(tmp_path / name) as im:
             assert im.n_frames == 3

@@ -11,20 +11,15 @@ import pickle
 import re
 import sys
 import threading
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import omrctl
-
-try:
-    from hypothesis import given, settings
-    from hypothesis import strategies as st
-except ImportError:  # the `test` extra brings it; without it the property test is skipped
-    given = None
 
 VECTOR_OUTPUTS = tuple(n for n, kind, _ in omrctl.Output.schema() if kind == "vec3")
 SCALAR_OUTPUTS = tuple(n for n, kind, _ in omrctl.Output.schema() if kind == "scalar")
@@ -360,38 +355,33 @@ def test_rejected_step_leaves_the_state_unchanged(case: int, dtype: str) -> None
     assert ctrl.snapshot() == twin.snapshot()
 
 
-if given is not None:
-    _real = st.one_of(
-        st.floats(allow_nan=True, allow_infinity=True, width=64),
-        st.floats(min_value=-2.0, max_value=2.0),
-    )
-    _vec = st.lists(_real, min_size=3, max_size=3)
+_real = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+    st.floats(min_value=-2.0, max_value=2.0),
+)
+_vec = st.lists(_real, min_size=3, max_size=3)
 
-    @settings(max_examples=300, deadline=None)
-    @given(
-        dtype=st.sampled_from(["float64", "float32"]),
-        t=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(0.0, 1.0)),
-        vecs=st.lists(_vec, min_size=5, max_size=5),
-    )
-    def test_any_input_gives_an_output_or_a_step_error_and_no_change(
-        dtype: str, t: float, vecs: list[list[float]]
-    ) -> None:
-        ctrl = omrctl.Controller(omrctl.Params.paper(1), dtype=dtype)
-        run(ctrl, 3)
-        before = ctrl.snapshot()
-        try:
-            out = ctrl.step(t, *vecs)
-        except omrctl.StepError as e:
-            assert ctrl.snapshot() == before
-            assert str(e).startswith(("input `", "inputs are finite but too large"))
-        else:
-            assert ctrl.snapshot().steps == 4
-            assert np.all(np.isfinite(out.u)) and np.all(np.abs(out.u) <= 12.0)
-else:
 
-    @pytest.mark.skip(reason="hypothesis is not installed (pip install '.[test]')")
-    def test_any_input_gives_an_output_or_a_step_error_and_no_change() -> None:
-        pass
+@settings(max_examples=300, deadline=None)
+@given(
+    dtype=st.sampled_from(["float64", "float32"]),
+    t=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(0.0, 1.0)),
+    vecs=st.lists(_vec, min_size=5, max_size=5),
+)
+def test_any_input_gives_an_output_or_a_step_error_and_no_change(
+    dtype: str, t: float, vecs: list[list[float]]
+) -> None:
+    ctrl = omrctl.Controller(omrctl.Params.paper(1), dtype=dtype)
+    run(ctrl, 3)
+    before = ctrl.snapshot()
+    try:
+        out = ctrl.step(t, *vecs)
+    except omrctl.StepError as e:
+        assert ctrl.snapshot() == before
+        assert str(e).startswith(("input `", "inputs are finite but too large"))
+    else:
+        assert ctrl.snapshot().steps == 4
+        assert np.all(np.isfinite(out.u)) and np.all(np.abs(out.u) <= 12.0)
 
 
 def test_reset_returns_to_the_initial_state() -> None:
@@ -679,38 +669,41 @@ def test_bank_construction_snapshot_restore_reset() -> None:
 
 
 def test_bank_releases_the_gil_while_stepping() -> None:
-    """While a big bank steps in one thread, Python code keeps running in another."""
+    """While a big bank steps in one thread, Python code keeps running in another.
+
+    No clock is read: the main thread counts its own loop turns until the worker's steps
+    are done. Holding the GIL through a step would leave it only the short Python-level
+    gaps between the steps (a switch interval of 10 µs each, a few hundred turns); with the
+    GIL released it runs through all five steps of 50 000 controllers.
+    """
     n = 50_000
     bank = omrctl.ControllerBank(omrctl.Params.paper(1), n=n)
     arrays = bank_inputs(1, 0)
     big = tuple(np.repeat(a[:1], n, axis=0) for a in arrays)
     bank.step(*big)  # warm up
     big = (big[0] + 1e-3, *big[1:])
+    started = threading.Event()
     done = threading.Event()
-    span = {}
 
     def work() -> None:
-        t0 = time.perf_counter()
-        bank.step(*big)
-        span["step"] = time.perf_counter() - t0
+        started.set()
+        for k in range(5):
+            bank.step(big[0] + k * 1e-3, *big[1:])
         done.set()
 
     old = sys.getswitchinterval()
-    sys.setswitchinterval(1e-4)
+    sys.setswitchinterval(1e-5)
     try:
         th = threading.Thread(target=work)
-        last = time.perf_counter()
-        max_gap = 0.0
         th.start()
+        started.wait()
+        turns = 0
         while not done.is_set():
-            now = time.perf_counter()
-            max_gap = max(max_gap, now - last)
-            last = now
+            turns += 1
         th.join()
     finally:
         sys.setswitchinterval(old)
-    # Holding the GIL for the whole step would block this loop for about the whole step.
-    assert max_gap < 0.5 * span["step"], (max_gap, span["step"])
+    assert turns > 20_000, turns
 
 
 # --- Package surface ----------------------------------------------------------------
