@@ -40,7 +40,7 @@ def _pid() -> PID:
 def test_tuned_pid_spins_its_wheels_and_leaves_the_funnel() -> None:
     """PID at 12.7 rad/s from the paper's start: on plant (11) it holds; on MuJoCo at
     mu = 1 its 12 V demands (stall rim forces up to 96 N, grip about 33 N per wheel)
-    spin the wheels and the heading leaves the funnel (issue 10 measured max e/rho 2.1
+    spin the wheels and the heading leaves the funnel (docs/mujoco.md: max e/rho 2.1
     at 0.8 s); with mu = 4 the same PID holds on MuJoCo too, so traction is the cause."""
     on_11 = _run(_pid(), omrctl.Plant(), 2.0)
     assert on_11.metrics.funnel_held

@@ -267,8 +267,8 @@ fn one_exponential_basis_against_the_general_path_in_closed_loop() {
 }
 
 /// The recommended preset (the nominal-model prior, D9), where the adaptive law carries
-/// the control: its figures recorded on the core of `ba91a50`, before issue 12's
-/// structural phase (one read and one write of ϑ̂_b, the diagonal solve, the sparse
+/// the control: its figures recorded on the core of `ba91a50`, before the
+/// structural rewrite of the adaptation (one read and one write of ϑ̂_b, the diagonal solve, the sparse
 /// `Y_aᵀ`), Case 1 and 2 at 200 Hz and 1 kHz, `(case, rate, f64 figures, f32 figures)`.
 const REF_RECOMMENDED: [(PaperCase, f64, [f64; 4], [f64; 4]); 4] = [
     (

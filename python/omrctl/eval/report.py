@@ -142,7 +142,7 @@ def _head(ev: Evaluation) -> list[str]:
         "## The paper's claims, measured\n",
         claims(ev) + "\n",
         "## The recommended preset's targets\n",
-        "The recommended preset against the tuned PID, paired run for run on the same draws (issue 9's targets).\n",
+        "The recommended preset against the tuned PID, paired run for run on the same draws.\n",
         targets_table(ev) + "\n",
         "### Where the paper preset breaks\n",
         breaks(ev) + "\n",

@@ -1,4 +1,4 @@
-"""The recommended preset's targets (issue 9), each measured and judged met or not.
+"""The recommended preset's targets, each measured and judged met or not.
 
 Every number comes from the suite's jobs: the ±30 % Monte Carlo of every scenario at the
 nominal rate (group ``"main"``, condition ``"mc"``) and at ``config.low_rate`` (group

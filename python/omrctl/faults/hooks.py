@@ -356,7 +356,7 @@ def all_faults(t_f: float) -> list[Fault]:
 
 
 def service_faults(t_f: float) -> list[Fault]:
-    """The faults a robot meets in service (issue 13): missed deadlines, sensor dropout,
+    """The faults a robot meets in service: missed deadlines, sensor dropout,
     encoder glitch, brown-out, stalled wheel, reboot, corrupted snapshot."""
     return [
         MissedDeadlines(name="late_10x", late=10, t_f=t_f, title="one sample 10 periods late (dt = 10 ms)"),
