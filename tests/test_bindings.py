@@ -457,7 +457,8 @@ def test_snapshot_dict_round_trip(dtype: str) -> None:
     # A bit flipped in storage is caught by the checksum, even where the value stays finite.
     bad = dict(d)
     arr = np.array(bad["theta_b_hat"])
-    arr.view(np.uint64 if dtype == "float64" else np.uint32)[7, 1] ^= 1 << 3
+    bits = np.uint64 if dtype == "float64" else np.uint32
+    arr.view(bits)[7, 1] ^= bits(1 << 3)  # numpy 1.x does not cast a Python int here
     bad["theta_b_hat"] = arr
     assert np.isfinite(arr).all()
     with pytest.raises(ValueError, match="checksum"):
