@@ -74,6 +74,10 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     _simulate_parser(sub)
     _params_parser(sub)
+    from .identify.cli import add_identify_parser, add_plot_parser
+
+    add_identify_parser(sub)
+    add_plot_parser(sub)
     from .animate import add_arguments
 
     add_arguments(
@@ -103,6 +107,12 @@ def _simulate_parser(sub: Any) -> None:
     s.add_argument("--no-animation", action="store_true", help="skip run.gif")
     s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     s.add_argument("--check", action="store_true", help="exit with status 1 unless the run held its funnel")
+    s.add_argument(
+        "--play",
+        default=None,
+        metavar="FILE",
+        help="open loop: play the voltages of a profile or log (omrctl identify plan) instead of the controller",
+    )
 
 
 def _params_parser(sub: Any) -> None:
@@ -162,6 +172,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _simulate(parser, args)
     if args.command == "params":
         return _params(args)
+    if args.command == "identify":
+        from .identify.cli import run_identify
+
+        return run_identify(args)
+    if args.command == "plot":
+        from .identify.cli import run_plot
+
+        return run_plot(args)
     if args.command == "animate":
         from .animate import run_command
 
@@ -233,7 +251,8 @@ def _params(args: argparse.Namespace) -> int:
 
 def _simulate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     from ._plotting import require_matplotlib
-    from .one_run import RunSettings, run, write_outputs
+    from .log import LogError
+    from .one_run import RunSettings, run_logged, write_outputs
     from .params_io import ParamsFileError, load_params, preset_file
 
     if not 0.0 < args.rate < float("inf"):
@@ -248,19 +267,23 @@ def _simulate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
             pf = preset_file(args.preset or "recommended", args.case or 1)
         else:
             pf = load_params(args.params, preset=args.preset, case=args.case)
-        settings = RunSettings(pf, args.plant, args.rate, args.duration)
+        settings = RunSettings(pf, args.plant, args.rate, args.duration, args.play)
         progress = False if args.no_progress else None
-        result = run(settings, progress=progress)
-    except (ParamsFileError, OSError, ImportError) as exc:
+        result, log = run_logged(settings, progress=progress)
+    except (ParamsFileError, OSError, ImportError, LogError) as exc:
         print(f"omrctl: {exc}", file=sys.stderr)
         return 2
     try:
         paths = write_outputs(
-            settings, result, args.out, animation=not args.no_animation, dpi=args.dpi, progress=progress
+            settings, result, args.out, animation=not args.no_animation, dpi=args.dpi, progress=progress, log=log
         )
     except OSError as exc:
         print(f"omrctl: cannot write into {args.out}: {exc}", file=sys.stderr)
         return 2
+    if args.play is not None:
+        print(f"{settings.label}: {float(result.t[-1]):g} s, max |u| {result.metrics.max_abs_u:.3g} V")
+        print("wrote " + ", ".join(str(p) for p in paths))
+        return 0 if result.completed else 1
     m = result.metrics
     held = bool(result.completed and m.finite and m.funnel_held)
     tail = ", ".join(f"{v:.3g}" for v in m.tail_max_abs_e)

@@ -15,7 +15,14 @@ h) or MuJoCo (:class:`omrctl.mujoco.MujocoPlant`, the ``mujoco`` extra) -- and r
   reads it);
 * ``errors.png`` (e_i against ±ρ_i), ``control.png`` (u_i), ``switch.png`` (ϱ),
   ``trajectory.png`` (:mod:`omrctl.plots`, the ``plot`` extra);
+* ``log.csv`` -- the run as a robot log (docs/log-format.md): the voltages, the raw
+  encoder counters, gyro and pose fixes (:func:`omrctl.log.raw_sample`), the reference and
+  the controller's outputs (:func:`run_logged`);
 * ``run.gif`` -- the top-view animation (:func:`omrctl.animate.animate`), unless skipped.
+
+With ``play`` set, the run is open loop: the voltages of a profile or log
+(``omrctl identify plan``) played from rest at the origin for the profile's length (at
+most ``duration``), and the log has no reference or controller outputs.
 """
 
 from __future__ import annotations
@@ -26,12 +33,13 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ._omrctl import Controller
+from .log import Log, Playback, RawTap, SensorSpec, log_of_run, read_profile, write_log
 from .params_io import ParamsFile, write_params
 from .plant import Plant, PlantParams
 from .reproduce import PAPER_XI0
 from .sim import SimResult, simulate
 
-__all__ = ["PLANTS", "RunSettings", "make_plant", "run", "run_report", "write_outputs"]
+__all__ = ["PLANTS", "RunSettings", "make_plant", "run", "run_logged", "run_report", "write_outputs"]
 
 PlantKind = Literal["model", "mujoco"]
 
@@ -48,6 +56,7 @@ class RunSettings:
     plant: PlantKind = "model"
     rate_hz: float = 1000.0
     duration: float = 20.0
+    play: str | None = None
 
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
@@ -60,6 +69,8 @@ class RunSettings:
     @property
     def label(self) -> str:
         where = "MuJoCo" if self.plant == "mujoco" else "plant (11)"
+        if self.play is not None:
+            return f"open-loop playback of {self.play}, {self.rate_hz:g} Hz on {where}"
         return f"{self.params.preset} preset, Case {self.params.case}, {self.rate_hz:g} Hz on {where}"
 
 
@@ -89,6 +100,33 @@ def run(settings: RunSettings, *, progress: bool | None = None) -> SimResult:
         progress=progress,
         label=settings.label,
     )
+
+
+def run_logged(
+    settings: RunSettings, *, progress: bool | None = None, sensors: SensorSpec | None = None, seed: int = 0
+) -> tuple[SimResult, Log]:
+    """Runs ``settings`` (closed loop, or with ``play`` the profile's voltages) with a
+    :class:`omrctl.log.RawTap` as the sensor hook; returns the run and its log."""
+    robot = PlantParams.of(settings.params.model)
+    tap = RawTap(sensors or SensorSpec(), settings.rate_hz, seed=seed)
+    controller: Any = Controller(settings.params.params)
+    duration, xi0 = settings.duration, PAPER_XI0
+    if settings.play is not None:
+        t, u, _ = read_profile(settings.play)
+        controller = Playback(t - t[0], u)
+        duration, xi0 = min(settings.duration, controller.end - 1.0 / settings.rate_hz), (0.0, 0.0, 0.0)
+    result = simulate(
+        controller,
+        plant=make_plant(settings.plant, robot),
+        xi0=xi0,
+        duration=duration,
+        rate_hz=settings.rate_hz,
+        progress=progress,
+        label=settings.label,
+        sensor=tap,
+    )
+    log = log_of_run(tap, result, closed_loop=settings.play is None, source="omrctl simulate", plant=settings.plant)
+    return result, log
 
 
 def run_report(settings: RunSettings, result: SimResult) -> dict[str, Any]:
@@ -132,9 +170,10 @@ def write_outputs(
     animation: bool = True,
     dpi: int = 110,
     progress: bool | None = None,
+    log: Log | None = None,
 ) -> list[Path]:
-    """Writes the files of the module docstring into ``out``; returns their paths
-    (the figures and the animation need the ``plot`` extra)."""
+    """Writes the files of the module docstring into ``out`` (``log.csv`` if ``log`` is
+    given); returns their paths (the figures and the animation need the ``plot`` extra)."""
     from . import plots
     from .animate import animate
 
@@ -143,6 +182,8 @@ def write_outputs(
     report = run_report(settings, result)
     (d / "metrics.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n", encoding="utf-8")
     paths = [d / "metrics.json", write_params(d / "params.toml", settings.params), result.to_npz(d / "result.npz")]
+    if log is not None:
+        paths.append(write_log(d / "log.csv", log))
     title = settings.label
     paths += [
         plots.plot_errors(result, d / "errors.png", title=f"Tracking errors and funnel: {title}", dpi=dpi),
