@@ -75,7 +75,7 @@ def test_simulate_writes_the_metrics_and_holds_the_funnel(run_dir: Path) -> None
     assert report["metrics"]["n_samples"] == 201
     assert 0.0 <= report["switch_share"] <= 1.0 and report["control_energy"] > 0.0
     names = {p.name for p in (run_dir / "run").iterdir()}
-    assert names == {"metrics.json", "params.toml", "result.npz", "errors.png", "control.png", "switch.png",
+    assert names == {"metrics.json", "params.toml", "result.npz", "log.csv", "errors.png", "control.png", "switch.png",
                      "trajectory.png"}  # fmt: skip
 
 

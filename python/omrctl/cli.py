@@ -281,7 +281,7 @@ def _simulate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         print(f"omrctl: cannot write into {args.out}: {exc}", file=sys.stderr)
         return 2
     if args.play is not None:
-        print(f"{settings.label}: {float(result.t[-1]):g} s, max |u| {result.metrics.max_abs_u:.3g} V")
+        print(f"{settings.label}: {float(result.t[-1]):g} s, max |u| {max(result.metrics.max_abs_u):.3g} V")
         print("wrote " + ", ".join(str(p) for p in paths))
         return 0 if result.completed else 1
     m = result.metrics

@@ -1,12 +1,14 @@
 """The grip seen in a log: where the wheels' counts stop agreeing with the chassis' motion.
 
 Without slip, the encoders' yaw rate ``r sum_i omega_i / (3 l)`` (7) equals the gyro's,
-and the encoders' odometry moves the robot as far as the pose fixes say.  Slip is the
-first time either disagreement leaves its noise band (eight robust standard deviations,
-and at least :data:`YAW_FLOOR` / :data:`SPEED_FLOOR`) for three samples running.  The
-wheel forces ``f_i = (a_i u_i - b_i omega_i) / r`` of the identified model just before
-that instant, over the normal load ``m g / 3``, estimate the friction coefficient; a log
-without slip gives only a lower bound, the largest force it transmitted.
+and the encoders' odometry moves the robot as far as the pose fixes say.  Slip is found
+when either disagreement leaves its noise band (eight times its white-noise level, and at
+least :data:`YAW_FLOOR` / :data:`SPEED_FLOOR`) for three samples running.  The largest
+wheel force ``f_i = (a_i u_i - b_i omega_i) / r`` of the given constants over the 0.1 s
+before that onset, over the normal load ``m g / 3``, estimates the friction
+coefficient; a log without slip gives only a lower bound, the largest force it
+transmitted.  A log that slips biases a fit made from it: give the constants of a fit to
+a log within the traction limit (``omrctl identify plan``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from .._typing import FloatArray
 from ..log import Log
@@ -54,22 +55,31 @@ class GripEstimate:
 
 
 def _robust_sigma(x: FloatArray) -> float:
+    """The white-noise level of ``x``: the median absolute deviation of its first
+    differences over sqrt(2), which slow slip (however long) does not inflate."""
     x = x[np.isfinite(x)]
-    if x.size == 0:
+    if x.size < 3:
         return 0.0
-    return float(1.4826 * np.median(np.abs(x - np.median(x))))
+    d = np.diff(x)
+    return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
 
 
-def _first_run(flag: npt.NDArray[np.bool_], t: FloatArray, run: int = 3) -> float | None:
+def _onset(dev: FloatArray, t: FloatArray, floor: float, run: int = 3) -> float | None:
+    """The first time ``dev`` stays above its band (``max(8 sigma, floor)``) for ``run``
+    samples."""
+    sigma = _robust_sigma(dev)
+    dev = np.nan_to_num(dev)
+    flag = dev > max(8.0 * sigma, floor)
     good = np.convolve(flag.astype(np.float64), np.ones(run), mode="valid") >= run
     idx = np.flatnonzero(good)
-    return float(t[idx[0]]) if idx.size else None
+    if not idx.size:
+        return None
+    return float(t[int(idx[0])])
 
 
 def _yaw_slip(sig: Signals, robot: PlantParams) -> float | None:
     d = yaw_rate_from_encoders(sig.omega, robot.r, robot.l) - sig.xi_dot[:, 2]
-    tol = max(8.0 * _robust_sigma(d), YAW_FLOOR)
-    return _first_run(np.abs(np.nan_to_num(d)) > tol, sig.t)
+    return _onset(np.abs(d), sig.t, YAW_FLOOR)
 
 
 def _position_slip(log: Log, sig: Signals) -> float | None:
@@ -84,12 +94,11 @@ def _position_slip(log: Log, sig: Signals) -> float | None:
     odo = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (v[1:] + v[:-1]) * dt, axis=0)])
     span = log.t[b] - log.t[a]
     d = np.hypot(*((log.pose[b, :2] - log.pose[a, :2]) - (odo[b] - odo[a])).T) / span
-    tol = max(8.0 * _robust_sigma(d), SPEED_FLOOR)
-    return _first_run(d > tol, log.t[b])
+    return _onset(d, log.t[b], SPEED_FLOOR)
 
 
 def estimate_grip(log: Log, sig: Signals, robot: PlantParams) -> GripEstimate:
-    """The grip of the module docstring for the identified ``robot``."""
+    """The grip of the module docstring, with the wheel forces of ``robot``'s constants."""
     a, b = np.asarray(robot.a), np.asarray(robot.b)
     force = np.abs((a * log.u - b * sig.omega) / robot.r)
     per_mu = wheel_force_limit(robot, 1.0)

@@ -108,10 +108,12 @@ def _unit_signals(spec: PlanSpec) -> tuple[FloatArray, FloatArray]:
         clock = max(1, round(spec.rate_hz / (2.5 * hi)))
         bits = rng.choice([-1.0, 1.0], size=(t.size // clock + 1, 3))
         u = np.repeat(bits, clock, axis=0)[: t.size]
+    taper = np.ones_like(t)
     if spec.ramp_s > 0.0:
         ramp = np.clip(np.minimum(t, t[-1] - t) / spec.ramp_s, 0.0, 1.0)
-        u *= (0.5 - 0.5 * np.cos(math.pi * ramp))[:, None]
-    u -= u.mean(axis=0)
+        taper = 0.5 - 0.5 * np.cos(math.pi * ramp)
+    # zero mean after the taper, and still zero at the ends: taper (x - c), c = mean(taper x) / mean(taper)
+    u = taper[:, None] * (u - (taper[:, None] * u).mean(axis=0) / taper.mean())
     u /= np.abs(u).max()
     return t, u
 

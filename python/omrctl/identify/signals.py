@@ -6,8 +6,9 @@
   heading starts at 0 and the bias is left in (a 1 mrad/s bias turns H(theta) by 0.01 rad
   over 10 s).
 * **Wheel speeds** ``omega``: central differences of the unwrapped encoder angles over
-  ``2 h`` samples (h about 10 ms), the only derivative the fit takes.  The wheel *motion*
-  enters the fit as angle increments, not speeds (docs/identify.md).
+  ``2 h`` samples (h about 10 ms).  The fit itself uses the angle increments and the
+  heading, not these speeds; the slip check, the prediction figure and the fit's
+  ablation (``form="endpoints"``) use them.
 * **Velocity** ``xi_dot = r H^-1(theta) omega`` (forward kinematics (7)) in x, y; the yaw
   rate from the gyro, averaged over the same ``2 h + 1`` samples, bias removed.
 """
