@@ -232,7 +232,6 @@ def grip_run(mu_floor: float, spec: PlanSpec, clean: PlantParams) -> dict[str, A
 
 
 def _figures(out: Path, fits: Sequence[FitResult], log: Log, sp: dict[str, Any], runs: dict[str, Any]) -> list[Path]:
-    from .. import plots
     from .._plotting import new_figure, save_figure
     from .figures import plot_fit
 
@@ -259,7 +258,19 @@ def _figures(out: Path, fits: Sequence[FitResult], log: Log, sp: dict[str, Any],
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"{len(sp['per_seed_error_pct'])} noise seeds, m weighed = {sp['m_weighed']:g} kg")
     paths.append(save_figure(fig, out / "spread.png", 110))
-    paths.append(plots.plot_trajectory(list(runs.values()), out / "closed_loop.png", title="Case 1 on MuJoCo", dpi=110))
+    fig = new_figure(7.5, 6.5)
+    axes = fig.subplots(3, 1, sharex=True)
+    for i, ax in enumerate(axes):
+        for res in runs.values():
+            ax.semilogy(res.t, np.abs(res.tracking_error[:, i]), lw=0.9, label=res.label)
+        first = next(iter(runs.values()))
+        ax.semilogy(first.t, first.rho[:, i], "k--", lw=0.9, label=r"$\rho_i$")
+        ax.set_ylabel(f"$|e_{i + 1}|$")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=7)
+    axes[-1].set_xlabel("time $t$ [s]")
+    fig.suptitle("Case 1 on MuJoCo, encoders + gyro, position external")
+    paths.append(save_figure(fig, out / "closed_loop.png", 110))
     return paths
 
 
