@@ -134,6 +134,20 @@ def test_plan_play_fit_from_the_command_line(tmp_path: Path) -> None:
     assert (tmp_path / "fit.png").stat().st_size > 0 and "[model]" in f.stdout
 
 
+def test_plan_refuses_impossible_settings_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from omrctl.cli import main
+
+    out = ["--out", str(tmp_path / "p.csv")]
+    assert main(["identify", "plan", "--band", "3,1", *out]) == 2
+    assert "band must satisfy 0 < f_lo < f_hi" in capsys.readouterr().err
+    assert main(["identify", "plan", "--radius", "0.0001", *out]) == 2
+    assert "no safe amplitude" in capsys.readouterr().err
+    assert not (tmp_path / "p.csv").exists()
+    assert main(["identify", "plan", *out]) == 0
+    assert main(["identify", "fit", out[1], "--r", "0.05", "--l", "0.4", "--m", "10"]) == 2
+    assert "a voltage profile" in capsys.readouterr().err
+
+
 def test_plot_draws_a_closed_loop_log_and_an_open_loop_one(tmp_path: Path) -> None:
     s = _run("simulate", "--rate", "200", "--duration", "1", "--out", str(tmp_path / "run"), "--no-animation",
              "--no-progress")  # fmt: skip

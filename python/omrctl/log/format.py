@@ -260,6 +260,8 @@ def _parse_meta(src: str, lines: list[str], profile: bool = False) -> tuple[int,
         if not eq:
             raise LogError(f"{src}: header line {line!r} is not '# key = value'")
         meta[key.strip()] = value.strip()
+    if not profile and meta.get("kind") == "profile":
+        raise LogError(f"{src}: a voltage profile (t and u only, omrctl identify plan), not a log of a run")
     ints: dict[str, int] = {}
     for key, lo in (("counts_per_rev", 1), ("counter_bits", 0)):
         text = meta.pop(key, None)
