@@ -108,6 +108,31 @@ def test_the_plan_keeps_the_traction_and_workspace_bounds(kind: str) -> None:
     assert rep.amplitude < np.abs(u2).max()
 
 
+def test_the_workspace_bound_shrinks_the_profile() -> None:
+    """Ablation: a 5 cm radius binds (the robot reaches it, and no farther); without it the
+    same profile goes beyond 5 cm."""
+    small, free = PlanSpec(radius=0.05), PlanSpec(radius=50.0)
+    t, u, _ = plan(ROBOT, small)
+    reach = np.hypot(*simulate_profile(ROBOT, t, u)[0][:, :2].T).max()
+    assert 0.9 * small.radius < reach <= small.radius
+    t2, u2, _ = plan(ROBOT, free)
+    assert np.hypot(*simulate_profile(ROBOT, t2, u2)[0][:, :2].T).max() > 2.0 * small.radius
+
+
+def test_pose_fixes_take_out_the_gyro_bias(profile: tuple[np.ndarray, np.ndarray]) -> None:
+    """A 0.05 rad/s gyro bias: with pose fixes the fit estimates it and stays within 0.05 %;
+    without fixes the heading drifts by 0.5 rad and the error grows (the isotropic M keeps
+    it small: a slowly turning frame leaves the x-y equations nearly unchanged)."""
+    import dataclasses
+
+    log = _log(ROBOT, *profile, spec=SensorSpec(gyro_bias=0.05))
+    with_fixes = fit(log, r=ROBOT.r, l=ROBOT.l, m=ROBOT.m, bootstrap=0)
+    without = fit(dataclasses.replace(log, pose=None), r=ROBOT.r, l=ROBOT.l, m=ROBOT.m, bootstrap=0)
+    assert with_fixes.signals is not None and with_fixes.signals.gyro_bias == pytest.approx(0.05, rel=0.01)
+    e_with, e_without = max(_rel(with_fixes.robot, ROBOT).values()), max(_rel(without.robot, ROBOT).values())
+    assert e_with < 5e-4 and e_without > 3.0 * e_with
+
+
 def _run(*argv: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "omrctl", *argv], capture_output=True, text=True, timeout=300, check=False

@@ -12,8 +12,9 @@ Each wheel gets its own voltage signal over a stated band ``[f_lo, f_hi]``:
 Both start and end with a cosine ramp (``ramp_s``) and have zero mean, so the robot
 starts and ends near rest and, on (11), its net displacement ``G(0) int u dt`` is zero.
 
-**Safety.**  The amplitude is the largest (up to ``u_max``) for which a simulation of the
-described robot on plant (11) keeps every wheel's force ``f_i = (a_i u_i - b_i omega_i) / r``
+**Safety.**  The amplitude is the largest (up to ``u_max``, to within 3 %, found by
+rescaling with the bounds' ratios) for which a simulation of the described robot on
+plant (11) keeps every wheel's force ``f_i = (a_i u_i - b_i omega_i) / r``
 below ``margin`` times the traction limit (:func:`wheel_force_limit`) and the robot
 within ``radius`` of its start.  The final profile is simulated once more and refused
 if it breaks either bound.
@@ -149,15 +150,20 @@ def plan(robot: RobotConstants, spec: PlanSpec) -> tuple[FloatArray, FloatArray,
     """The profile ``(t, u)`` and its check for ``robot`` (the module docstring).  Raises
     ``ValueError`` if no amplitude keeps the bounds (it would be below 1 % of u_max)."""
     t, unit = _unit_signals(spec)
-    amp = spec.u_max
+    amp, best = spec.u_max, None
     for _ in range(12):
         rep = _check(robot, spec, t, amp * unit)
-        ratio = min(spec.margin * rep.force_limit / rep.max_force, spec.radius / rep.max_radius, 1.0)
-        if ratio >= 1.0:
-            return t, amp * unit, rep
-        amp *= 0.98 * ratio
+        ratio = min(spec.margin * rep.force_limit / rep.max_force, spec.radius / rep.max_radius)
+        if ratio >= 1.0 and (best is None or amp > best[0]):
+            best = (amp, rep)
+            if amp >= spec.u_max or ratio < 1.03:
+                break
+        # the bounds scale about linearly with the amplitude: aim just inside them
+        amp = min(spec.u_max, 0.99 * amp * ratio)
         if amp < 0.01 * spec.u_max:
             break
+    if best is not None:
+        return t, best[0] * unit, best[1]
     raise ValueError(
         f"no safe amplitude: the traction limit ({wheel_force_limit(robot, spec.mu):.3g} N at mu = {spec.mu:g}) or "
         f"the radius ({spec.radius:g} m) needs less than {amp:.3g} V; raise --radius or f_lo"
