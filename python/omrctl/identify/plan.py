@@ -108,7 +108,7 @@ def _unit_signals(spec: PlanSpec) -> tuple[FloatArray, FloatArray]:
     else:
         clock = max(1, round(spec.rate_hz / (2.5 * hi)))
         bits = rng.choice([-1.0, 1.0], size=(t.size // clock + 1, 3))
-        u = np.repeat(bits, clock, axis=0)[: t.size]
+        u = np.asarray(np.repeat(bits, clock, axis=0)[: t.size], dtype=np.float64)
     taper = np.ones_like(t)
     if spec.ramp_s > 0.0:
         ramp = np.clip(np.minimum(t, t[-1] - t) / spec.ramp_s, 0.0, 1.0)
