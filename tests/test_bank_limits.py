@@ -36,9 +36,7 @@ CHILD = textwrap.dedent(
 
 
 def run_child(n: int, dtype: str = "float64") -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-c", CHILD, str(n), dtype], capture_output=True, text=True, timeout=120
-    )
+    return subprocess.run([sys.executable, "-c", CHILD, str(n), dtype], capture_output=True, text=True, timeout=120)
 
 
 @pytest.mark.parametrize("dtype", ["float64", "float32"])

@@ -381,7 +381,7 @@ SNAPSHOT_SHAPES = {"theta_a_hat": (6, 3), "theta_b_hat": (45, 3), "s_hat": (3,),
     value=st.sampled_from([math.nan, math.inf, -math.inf, 1e300, TINY, -0.0, 0.25]),
     seed=st.integers(0, 2**32 - 1),
 )
-def test_restore_takes_exactly_the_finite_snapshots(dtype: str, key: str, value: float, seed: int) -> None:
+def test_restore_takes_exactly_the_finite_snapshots_within_the_limits(dtype: str, key: str, value: float, seed: int) -> None:
     p = omrctl.Params.paper(1)
     src = omrctl.Controller(p, dtype=dtype)
     for k in range(5):
@@ -406,6 +406,13 @@ def test_restore_takes_exactly_the_finite_snapshots(dtype: str, key: str, value:
                  for k in list(SNAPSHOT_SHAPES) + ["t_prev", "elapsed"])
     if not finite:
         with pytest.raises(ValueError, match=re.escape(f"snapshot `{name}` is not finite")):
+            target.restore(snap)
+        assert target.snapshot() == before
+        return
+    # Finite but beyond a limit of the parameters: a held voltage beyond u_max, a clock no
+    # later step can follow (tests/test_strict_snapshot.py has the rest).
+    if (key == "u_prev" and abs(value) > p.u_max) or (key == "t_prev" and abs(value) > 2.0**52 * p.dt_max):
+        with pytest.raises(ValueError, match=re.escape(f"snapshot `{key}`")):
             target.restore(snap)
         assert target.snapshot() == before
         return

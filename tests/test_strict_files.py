@@ -66,7 +66,9 @@ def write(tmp: Path, name: str, text: str) -> Path:
 def test_a_bad_file_is_one_line_naming_file_and_field(tmp_path: Path, name: str, command: str) -> None:
     text, field = CORPUS[name]
     path = write(tmp_path, name, text)
-    args = ["params", "check", str(path)] if command == "check" else ["simulate", "--params", str(path), "--no-progress"]
+    args = (
+        ["params", "check", str(path)] if command == "check" else ["simulate", "--params", str(path), "--no-progress"]
+    )
     r = cli(*args, cwd=tmp_path)
     assert r.returncode == 2, r.stderr[-3000:]
     assert "Traceback" not in r.stderr, r.stderr[-3000:]
@@ -95,9 +97,7 @@ def test_json_duplicate_keys_are_refused_in_the_library_too(tmp_path: Path) -> N
     load_params(write(tmp_path, "single.json", '{"params": {"k_s": 6.0}}'))
 
 
-@pytest.mark.parametrize(
-    ("rate", "duration"), [("1e-9", "0.2"), ("1", "0.4"), ("2", "0.2"), ("1000", "0.0004")]
-)
+@pytest.mark.parametrize(("rate", "duration"), [("1e-9", "0.2"), ("1", "0.4"), ("2", "0.2"), ("1000", "0.0004")])
 def test_simulate_refuses_a_run_of_fewer_than_two_samples(tmp_path: Path, rate: str, duration: str) -> None:
     r = cli("simulate", "--rate", rate, "--duration", duration, "--no-progress", "--no-animation", cwd=tmp_path)
     assert r.returncode == 2, (r.stdout, r.stderr)

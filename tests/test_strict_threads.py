@@ -7,6 +7,7 @@ from __future__ import annotations
 import threading
 
 import numpy as np
+
 import omrctl
 
 N = 20_000
@@ -71,7 +72,7 @@ def test_banks_in_different_threads_do_not_interfere() -> None:
                 x = np.full((2000, 3), 0.1)
                 z = np.zeros((2000, 3))
                 b.step(k * 1e-3, x, z, z, z, z)
-        except BaseException as exc:  # noqa: BLE001 - reported below
+        except BaseException as exc:
             failures.append(exc)
 
     threads = [threading.Thread(target=run, args=(b,)) for b in banks]

@@ -209,7 +209,7 @@ def test_bank_step_takes_real_arrays_of_any_real_dtype() -> None:
     b = omrctl.ControllerBank(omrctl.Params.paper(1), n=2)
     x = np.array([[0.1, 0.0, 0.0], [0.0, 0.1, 0.0]])
     u_ref = ref.step(0.0, x, *[np.zeros((2, 3))] * 4).u
-    u = b.step(np.int64(0), x.astype(np.float32).astype(np.float64).tolist(), *[np.zeros((2, 3), np.int16)] * 4).u
+    u = b.step(np.int64(0), x.tolist(), *[np.zeros((2, 3), np.int16)] * 4).u
     assert np.array_equal(u, u_ref)
 
 
@@ -233,9 +233,7 @@ BAD_PARAM_VALUES: dict[str, dict[str, Any]] = {
 }
 
 
-@pytest.mark.parametrize(
-    ("field", "kind"), [(f, k) for f, kinds in BAD_PARAM_VALUES.items() for k in sorted(kinds)]
-)
+@pytest.mark.parametrize(("field", "kind"), [(f, k) for f, kinds in BAD_PARAM_VALUES.items() for k in sorted(kinds)])
 def test_params_replace_refuses_non_reals_naming_the_field(field: str, kind: str) -> None:
     with pytest.raises(TypeError, match=rf"`{field}`"):
         omrctl.Params.paper(1).replace(**{field: BAD_PARAM_VALUES[field][kind]})

@@ -14,6 +14,7 @@ __all__ = [
     "Output",
     "ParamError",
     "StepError",
+    "ConcurrentUseError",
     "Params",
     "RobotModel",
     "Snapshot",
@@ -38,6 +39,10 @@ class StepError(ValueError):
 
 class ParamError(ValueError):
     """Invalid controller parameters; the message names the field."""
+
+class ConcurrentUseError(RuntimeError):
+    """A controller, bank or estimator used by two threads at once: one object is used by
+    one thread at a time. The overlapping call raises this and changes nothing."""
 
 @final
 class RobotModel:
@@ -95,9 +100,9 @@ class Params:
 
     FIELDS: ClassVar[tuple[str, ...]]
     @staticmethod
-    def paper(case: int = 1, *, seed: int | None = None) -> Params: ...
+    def paper(case: int = ..., *, seed: int | None = None) -> Params: ...
     @staticmethod
-    def recommended(case: int = 1, model: RobotModel | None = None) -> Params: ...
+    def recommended(case: int = ..., model: RobotModel | None = None) -> Params: ...
     @staticmethod
     def schema() -> list[tuple[str, str, str]]: ...
     @staticmethod

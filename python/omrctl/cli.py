@@ -242,12 +242,24 @@ def _simulate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         parser.error("--duration must be > 0 and finite")
     if args.dpi < 1:
         parser.error("--dpi must be >= 1")
+    if round(args.duration * args.rate) < 1:  # the loop's sample count is this + 1
+        parser.error(
+            f"--duration {args.duration:g} s at --rate {args.rate:g} Hz gives fewer than two samples "
+            "(the metrics need at least two)"
+        )
     try:
         require_matplotlib("omrctl simulate (it draws the run's figures and animation)")
         if args.params is None:
             pf = preset_file(args.preset or "recommended", args.case or 1)
         else:
             pf = load_params(args.params, preset=args.preset, case=args.case)
+        if 1.0 / args.rate > pf.params.dt_max:
+            print(
+                f"omrctl: --rate {args.rate:g} Hz samples every {1.0 / args.rate:g} s, beyond the parameters' "
+                f"dt_max = {pf.params.dt_max:g} s: every step after the first would be rejected",
+                file=sys.stderr,
+            )
+            return 2
         settings = RunSettings(pf, args.plant, args.rate, args.duration)
         progress = False if args.no_progress else None
         result = run(settings, progress=progress)

@@ -36,10 +36,14 @@ Floats are written in their shortest round-trip form, so a dump read back gives 
 parameters bit for bit.
 
 **Errors.**  A bad file raises :class:`ParamsFileError` (a :class:`omrctl.ParamError`)
-whose message starts with the file's name and names the field: a syntax error, an
-unknown key (with the nearest field), a value of the wrong type or shape, or a value the
-parameters' validation rejects.  Nothing is half-applied: the file is read and checked as
-a whole before anything is returned.
+whose message is one line of at most about 200 characters (besides the path), starts
+with the file's name and names the field: a syntax error, an unknown or repeated key
+(JSON's duplicate keys are refused, as TOML's are), a value of the wrong type or shape,
+or a value the parameters' validation rejects.  Nesting deeper than any field's
+(:data:`MAX_DEPTH`) is refused from the text, before a parser recurses into it, and an
+array longer than any field's dimension (:data:`MAX_LENGTH`) before a message formats
+it; values quoted in messages are cut short.  Nothing is half-applied: the file is read
+and checked as a whole before anything is returned.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -59,6 +64,8 @@ from ._omrctl import PAPER_SEED, ParamError, Params, RobotModel
 
 __all__ = [
     "FORMATS",
+    "MAX_DEPTH",
+    "MAX_LENGTH",
     "PRESETS",
     "ParamsFile",
     "ParamsFileError",
@@ -86,9 +93,32 @@ _NON_NUMERIC_KINDS = ("flag", "realisation", "leak")
 _NUMERIC_PARAMS = frozenset(name for name, kind, _ in Params.schema() if kind not in _NON_NUMERIC_KINDS)
 _NON_FINITE = {"inf": math.inf, "+inf": math.inf, "-inf": -math.inf, "nan": math.nan}
 
+_FIELD_SHAPES = [np.shape(v) for d in (Params.paper().to_dict(), RobotModel.paper().to_dict()) for v in d.values()]
+MAX_LENGTH: int = max(max(s, default=1) for s in _FIELD_SHAPES)
+"""The longest array a file may hold: the largest dimension of any field (ϑ_b's rows)."""
+MAX_DEPTH: int = 2 + max(len(s) for s in _FIELD_SHAPES)
+"""The deepest nesting a file may hold: the top level, a table, and the deepest field's
+dimensions (a matrix: ``{"params": {"theta_b_hat_0": [[...]]}}``)."""
+_MESSAGE_LIMIT = 200
+
+
+def _short(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters (a value quoted in an error message)."""
+    text = repr(value) if not isinstance(value, (list, dict)) else f"a {type(value).__name__} of {len(value)}"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _one_line(message: str, limit: int = _MESSAGE_LIMIT) -> str:
+    line = " ".join(message.split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
 
 class ParamsFileError(ParamError):
-    """A parameter file that cannot be used; the message names the file and the field."""
+    """A parameter file that cannot be used; the message, one line of at most about 200
+    characters besides the path, names the file and the field."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(_one_line(message))
 
 
 @dataclass(frozen=True)
@@ -192,9 +222,10 @@ def format_of(path: str | Path) -> Format:
 
 
 def _unknown(where: str, key: str, known: tuple[str, ...]) -> str:
-    near = difflib.get_close_matches(key, known, n=1)
+    near = difflib.get_close_matches(key[:100], known, n=1)
     hint = f" (did you mean `{near[0]}`?)" if near else f" (known: {', '.join(known)})"
-    return f"{where}: unknown key `{key}`{hint}"
+    shown = key if len(key) <= 40 else key[:37] + "..."
+    return f"{where}: unknown key `{shown}`{hint}"
 
 
 def _numeric(where: str, value: Any, fmt: Format) -> Any:
@@ -206,7 +237,7 @@ def _numeric(where: str, value: Any, fmt: Format) -> Any:
         if fmt == "json" and value.lower() in _NON_FINITE:
             return _NON_FINITE[value.lower()]
         hint = ' (JSON writes non-finite numbers as "inf", "-inf" or "nan")' if fmt == "json" else ""
-        raise ParamsFileError(f"{where} must be a number or a list of numbers, got the string {value!r}{hint}")
+        raise ParamsFileError(f"{where} must be a number or a list of numbers, got the string {_short(value)}{hint}")
     if isinstance(value, list):
         return [_numeric(f"{where}[{i}]", v, fmt) for i, v in enumerate(value)]
     if isinstance(value, dict):
@@ -226,20 +257,99 @@ def _top(raw: Mapping[str, Any], preset: str | None, case: int | None) -> tuple[
         if key not in _TOP_KEYS:
             raise ParamsFileError(_unknown("top level", key, _TOP_KEYS))
     p = raw.get("preset", "recommended") if preset is None else preset
-    if p not in PRESETS:
-        raise ParamsFileError(f"`preset` must be one of {', '.join(repr(x) for x in PRESETS)}, got {p!r}")
+    if not isinstance(p, str) or p not in PRESETS:
+        raise ParamsFileError(f"`preset` must be one of {', '.join(repr(x) for x in PRESETS)}, got {_short(p)}")
     c = raw.get("case", 1) if case is None else case
     if isinstance(c, bool) or not isinstance(c, int) or c not in (1, 2):
-        raise ParamsFileError(f"`case` must be 1 or 2, got {c!r}")
+        raise ParamsFileError(f"`case` must be 1 or 2, got {_short(c)}")
     seed = raw.get("seed")
     if seed is not None:
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
-            raise ParamsFileError(f"`seed` must be an integer in [0, 2^64), got {seed!r}")
+            raise ParamsFileError(f"`seed` must be an integer in [0, 2^64), got {_short(seed)}")
         if p != "paper":
             raise ParamsFileError("`seed` applies to the paper preset only (the recommended preset is not random)")
     elif p == "paper":
         seed = PAPER_SEED
     return p, c, seed
+
+
+def _where(path: list[str]) -> str:
+    """A value's place for messages: ``[params] `k_s``` (a table, then the field)."""
+    if not path:
+        return "the file"
+    head = f"[{_short(path[0], 20).strip(chr(39))}]" if len(path) > 1 else ""
+    key = path[1] if len(path) > 1 else path[0]
+    shown = key if len(key) <= 40 else key[:37] + "..."
+    return f"{head} `{shown}`".strip()
+
+
+def _check_sizes(raw: Mapping[str, Any]) -> None:
+    """Refuses nesting deeper than :data:`MAX_DEPTH` and arrays longer than
+    :data:`MAX_LENGTH` (iteratively, before anything recurses into or formats them)."""
+    stack: list[tuple[Any, list[str], int]] = [(raw, [], 1)]
+    while stack:
+        value, path, depth = stack.pop()
+        if depth > MAX_DEPTH and isinstance(value, (Mapping, list)):
+            raise ParamsFileError(f"{_where(path)} is nested more than {MAX_DEPTH} levels deep (no field is)")
+        if isinstance(value, Mapping):
+            stack.extend((v, [*path, str(k)] if len(path) < 2 else path, depth + 1) for k, v in value.items())
+        elif isinstance(value, list):
+            if len(value) > MAX_LENGTH:
+                raise ParamsFileError(
+                    f"{_where(path)} is an array of {len(value)} elements; no field has more than {MAX_LENGTH}"
+                )
+            stack.extend((v, path, depth + 1) for v in value)
+
+
+_JSON_TOKEN = re.compile(r'"((?:\\.|[^"\\])*)"(\s*:)?|[\[\]{}]')
+_TOML_TOKEN = re.compile(
+    r"^[ \t]*\[+[ \t]*([^\]\n]*?)[ \t]*\]+"  # a table header (or a matrix row's line)
+    r"|^[ \t]*([^=\[\]{}\s#]+)[ \t]*="  # a key
+    r"|\"(?:\\.|[^\"\\\n])*\"|'[^'\n]*'|#[^\n]*"  # strings and comments: no nesting inside
+    r"|[\[\]{}]",
+    re.M,
+)
+
+
+def _check_nesting(text: str, fmt: Format) -> None:
+    """Refuses a text nested deeper than :data:`MAX_DEPTH` (arrays and tables) before a
+    parser recurses into it, naming the line and the field."""
+    depth, keys, table = 0, ["", ""], ""
+    for m in (_JSON_TOKEN if fmt == "json" else _TOML_TOKEN).finditer(text):
+        tok = m.group(0)
+        if fmt == "toml" and m.group(1) is not None and depth == 0:
+            table = m.group(1)  # a table header: its brackets are not nesting
+            continue
+        if fmt == "toml" and m.group(2) is not None:
+            if depth == 0:
+                keys = [table, m.group(2)] if table else [m.group(2)]
+            continue
+        if fmt == "json" and m.group(2):
+            if depth in (1, 2):
+                keys = [*keys[: depth - 1], m.group(1)]
+            continue
+        # TOML's top level (and a [table] header's table) are levels without brackets.
+        limit = MAX_DEPTH if fmt == "json" else MAX_DEPTH - 1 - (1 if table else 0)
+        for ch in tok if tok[:1] not in "\"'#" else "":
+            if ch in "[{":
+                depth += 1
+                if depth > limit:
+                    line = text.count("\n", 0, m.start()) + 1
+                    raise ParamsFileError(
+                        f"line {line}: {_where([k for k in keys if k])} is nested more than "
+                        f"{MAX_DEPTH} levels deep (no field is)"
+                    )
+            elif ch in "]}":
+                depth = max(depth - 1, 0)
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ParamsFileError(f"duplicate key `{_short(k).strip(chr(39))}` (a key may appear once)")
+        out[k] = v
+    return out
 
 
 def parse_params(
@@ -248,9 +358,10 @@ def parse_params(
     """A :class:`ParamsFile` from a parsed file (see the module docstring).  ``preset`` and
     ``case``, if given, are used where the file has none and must agree where it has.
     Errors raise :class:`ParamsFileError` naming the field (without the file name)."""
+    _check_sizes(raw)
     for name, given in (("preset", preset), ("case", case)):
         if given is not None and name in raw and raw[name] != given:
-            raise ParamsFileError(f"`{name}` is {raw[name]!r} in the file but {given!r} was asked for")
+            raise ParamsFileError(f"`{name}` is {_short(raw[name])} in the file but {given!r} was asked for")
     p, c, seed = _top(raw, preset, case)
     model_raw = _table(raw, "model")
     for key in model_raw:
@@ -287,11 +398,17 @@ def load_params(path: str | Path, *, preset: str | None = None, case: int | None
     """
     p = Path(path)
     fmt = format_of(p)
-    text = p.read_bytes()
+    data = p.read_bytes()
     try:
-        raw: Any = tomllib.loads(text.decode("utf-8")) if fmt == "toml" else json.loads(text)
+        text = data.decode("utf-8")
+        _check_nesting(text, fmt)
+        raw: Any = tomllib.loads(text) if fmt == "toml" else json.loads(text, object_pairs_hook=_no_duplicates)
+    except ParamsFileError as exc:
+        raise ParamsFileError(f"{p}: {exc}") from None
+    except RecursionError:
+        raise ParamsFileError(f"{p}: nested too deeply to read (no field is nested more than {MAX_DEPTH})") from None
     except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ParamsFileError(f"{p}: not valid {fmt.upper()}: {exc}") from exc
+        raise ParamsFileError(f"{p}: not valid {fmt.upper()}: {exc}") from None
     if not isinstance(raw, dict):
         raise ParamsFileError(f"{p}: the file must hold a table (a JSON object), got {type(raw).__name__}")
     try:

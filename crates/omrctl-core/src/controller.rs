@@ -404,11 +404,23 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         self.state.u_prev
     }
 
-    /// Replaces the state by `state` (e.g. a snapshot). Rejects a state with non-finite
-    /// values, a negative funnel clock, or a ϑ̂_a outside the projection box (which the
-    /// adaptation could not have produced, and which frozen steps would keep), leaving the
-    /// current one in place.
+    /// Replaces the state by `state` (e.g. a snapshot) after [`Self::check_state`],
+    /// leaving the current one in place when it is refused.
     pub fn restore(&mut self, state: State<T, NB>) -> Result<(), ParamError> {
+        self.check_state(&state)?;
+        self.state = state;
+        self.theta_b_bound = adapt::amax(&self.state.est.theta_b_hat);
+        Ok(())
+    }
+
+    /// Whether this controller can be in `state`, checked against its parameters: every
+    /// value finite, the funnel clock `elapsed ≥ 0`, ϑ̂_a inside its projection box, every
+    /// |ϑ̂_b| below half the largest finite value (the bound every accepted step keeps,
+    /// so that the next update is known to be finite), and every held voltage
+    /// |u_prev_i| ≤ u_max (what the saturation (D5) lets through). A state outside these
+    /// could not have been produced by steps, and some (ϑ̂_a outside the box, ϑ̂_b at the
+    /// bound) would make every later step fail or keep an impossible output.
+    pub fn check_state(&self, state: &State<T, NB>) -> Result<(), ParamError> {
         if !state.is_finite() {
             return Err(ParamError::new("state", "must be finite"));
         }
@@ -428,8 +440,18 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
                 "must lie within [theta_a_min, theta_a_max]",
             ));
         }
-        self.state = state;
-        self.theta_b_bound = adapt::amax(&self.state.est.theta_b_hat);
+        if adapt::amax(&state.est.theta_b_hat) >= half_max::<T>() {
+            return Err(ParamError::new(
+                "state.theta_b_hat",
+                "must be below half the largest finite value in magnitude",
+            ));
+        }
+        if amax3(&state.u_prev) > self.params.law.u_max {
+            return Err(ParamError::new(
+                "state.u_prev",
+                "must lie within [-u_max, u_max] (the saturation, D5)",
+            ));
+        }
         Ok(())
     }
 

@@ -2,22 +2,25 @@
 //! while they run, and `BankOutput`, the step's results as (N, 3) and (N,) arrays.
 
 use crate::controller::{write_flat, OUTPUT_FIELDS, OUTPUT_SIZE};
-use crate::convert::INPUT_NAMES;
-use crate::errors::{param_error, StepError};
+use crate::convert::{
+    as_step_error, borrow_error, f64_array, integer, real_array, real_input, shape_str, try_vec,
+    type_name, INPUT_WHAT,
+};
+use crate::errors::{exclusive, param_error, shared, StepError};
 use crate::kinds;
 use crate::params::PyParams;
 use crate::scalar::{Dtype, Scalar, Timed};
 use crate::snapshot::PySnapshot;
 use nalgebra::Vector3;
-use numpy::ndarray::Array1;
-use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayLike2, PyReadonlyArray3,
-    PyReadwriteArray2, PyUntypedArray, PyUntypedArrayMethods,
-};
+use numpy::ndarray::{ArrayView2, Ix2, Ix3};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use omrctl_core::{Input, Output, PaperParams};
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+
+/// The class name that `ConcurrentUseError` messages give.
+const NAME: &str = "ControllerBank";
 
 /// A bank of N controllers of one dtype, each with its own parameters and state.
 ///
@@ -37,40 +40,55 @@ enum Rows {
     F32(Vec<Timed<f32>>),
 }
 
+/// The largest bank of `T` rows: one whose rows' bytes fit in an `isize` (Rust's limit on
+/// one allocation). A larger `n` is a `ValueError`; a smaller one that the machine cannot
+/// hold is a `MemoryError` ([`try_vec`]).
+pub fn max_rows<T: Scalar>() -> usize {
+    (isize::MAX as usize) / core::mem::size_of::<Timed<T>>().max(1)
+}
+
 /// `n` controllers from `params`, which has one entry per row or one for all.
 fn build<T: Scalar>(params: &[PaperParams<f64>], n: usize) -> PyResult<Vec<Timed<T>>> {
-    if let [p] = params {
-        if n != 1 {
-            let c = Timed::new(p).map_err(param_error)?;
-            return Ok(vec![c; n]);
-        }
+    if n > max_rows::<T>() {
+        return Err(PyValueError::new_err(format!(
+            "ControllerBank `n` = {n} is beyond the largest bank of {} controllers \
+             ({} rows of {} bytes fit in the address space)",
+            T::DTYPE.name(),
+            max_rows::<T>(),
+            core::mem::size_of::<Timed<T>>()
+        )));
     }
-    params
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
+    let what = format!("ControllerBank `n` = {n} controllers");
+    let mut rows = try_vec(n, &what)?;
+    if let [p] = params {
+        let c = Timed::new(p).map_err(param_error)?;
+        rows.extend(core::iter::repeat_n(c, n));
+        return Ok(rows);
+    }
+    for (i, p) in params.iter().enumerate() {
+        rows.push(
             Timed::new(p)
-                .map_err(|e| crate::errors::ParamError::new_err(format!("params[{i}]: {e}")))
-        })
-        .collect()
+                .map_err(|e| crate::errors::ParamError::new_err(format!("params[{i}]: {e}")))?,
+        );
+    }
+    Ok(rows)
 }
 
 /// Steps every row; runs without the GIL.
-fn step_rows<T: Scalar>(rows: &mut [Timed<T>], inputs: &[(f64, Input<f64>)]) -> Columns {
-    let mut cols = Columns::with_capacity(rows.len());
+fn step_rows<T: Scalar>(rows: &mut [Timed<T>], inputs: &[(f64, Input<f64>)], cols: &mut Columns) {
     for (c, (t, i)) in rows.iter_mut().zip(inputs) {
         cols.push(c.step(*t, i));
     }
-    cols
 }
 
-/// Steps every row into its `OUTPUT_SIZE` floats of `out`; returns the rejected rows.
+/// Steps every row into its `OUTPUT_SIZE` floats of `out`; returns the rejected rows
+/// (`failed` has room for every row, so pushing never allocates).
 fn step_rows_into<T: Scalar>(
     rows: &mut [Timed<T>],
     inputs: &[(f64, Input<f64>)],
     out: &mut [f64],
-) -> Vec<(usize, omrctl_core::StepError)> {
-    let mut failed = Vec::new();
+    failed: &mut Vec<(usize, omrctl_core::StepError)>,
+) {
     for (i, ((c, (t, inp)), o)) in rows
         .iter_mut()
         .zip(inputs)
@@ -85,11 +103,17 @@ fn step_rows_into<T: Scalar>(
             }
         }
     }
-    failed
 }
 
-/// The step's inputs of all rows, copied out of the numpy arrays so that stepping can
-/// run without the GIL.
+/// Row `i` of an (N, 3) view as a vector (shapes are checked before).
+#[inline]
+fn row3(v: &ArrayView2<'_, f64>, i: usize) -> Vector3<f64> {
+    let at = |j: usize| v.get([i, j]).copied().unwrap_or(f64::NAN);
+    Vector3::new(at(0), at(1), at(2))
+}
+
+/// The step's inputs of all rows, copied out of the numpy arrays (under the type policy
+/// of [`crate::convert`]) so that stepping can run without the GIL.
 fn gather(
     n: usize,
     t: &Bound<'_, PyAny>,
@@ -97,82 +121,70 @@ fn gather(
 ) -> PyResult<Vec<(f64, Input<f64>)>> {
     let times = times(n, t)?;
     let mut arrays = Vec::with_capacity(5);
-    for (which, obj) in vecs.into_iter().enumerate() {
-        let name = INPUT_NAMES[which];
-        let a = obj
-            .extract::<PyArrayLike2<'_, f64, AllowTypeChange>>()
-            .map_err(|_| shape_error(obj, name, n))?;
+    for (obj, what) in vecs.into_iter().zip(INPUT_WHAT) {
+        let a = real_array(obj, what).map_err(as_step_error)?;
         if a.shape() != [n, 3] {
-            return Err(shape_error(obj, name, n));
+            return Err(StepError::new_err(format!(
+                "{what} must have shape ({n}, 3), got {}",
+                shape_str(a.shape())
+            )));
         }
+        let a = a
+            .try_readonly()
+            .map_err(|e| as_step_error(borrow_error(what, e)))?;
         arrays.push(a);
     }
-    let views: Vec<_> = arrays.iter().map(|a| a.as_array()).collect();
-    let row =
-        |k: usize, i: usize| Vector3::new(views[k][[i, 0]], views[k][[i, 1]], views[k][[i, 2]]);
-    Ok((0..n)
-        .map(|i| {
-            (
-                times[i],
-                Input {
-                    dt: 0.0,
-                    xi: row(0, i),
-                    xi_dot: row(1, i),
-                    xi_d: row(2, i),
-                    xi_d_dot: row(3, i),
-                    xi_d_ddot: row(4, i),
-                },
-            )
-        })
-        .collect())
+    let views: Vec<ArrayView2<'_, f64>> = arrays
+        .iter()
+        .filter_map(|a| a.as_array().into_dimensionality::<Ix2>().ok())
+        .collect();
+    let [xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot] = views.as_slice() else {
+        return Err(StepError::new_err("the bank's inputs must be 2-D arrays"));
+    };
+    let mut out = try_vec(n, "the bank's inputs")?;
+    out.extend(times.iter().enumerate().map(|(i, t)| {
+        (
+            *t,
+            Input {
+                dt: 0.0,
+                xi: row3(xi, i),
+                xi_dot: row3(xi_dot, i),
+                xi_d: row3(xi_d, i),
+                xi_d_dot: row3(xi_d_dot, i),
+                xi_d_ddot: row3(xi_d_ddot, i),
+            },
+        )
+    }));
+    Ok(out)
 }
 
-fn shape_of(obj: &Bound<'_, PyAny>) -> String {
-    match obj.cast::<PyUntypedArray>() {
-        Ok(a) => format!("{:?}", a.shape()),
-        Err(_) => match numpy::get_array_module(obj.py())
-            .and_then(|np| np.getattr("shape")?.call1((obj,)))
-        {
-            Ok(s) => s.to_string(),
-            Err(_) => "not an array".into(),
-        },
-    }
-}
-
-#[cold]
-fn shape_error(obj: &Bound<'_, PyAny>, name: &str, n: usize) -> PyErr {
-    StepError::new_err(format!(
-        "input `{name}` must have shape ({n}, 3), got {}",
-        shape_of(obj)
-    ))
-}
-
-/// `t` as N times: a real scalar is used for every row.
+/// `t` as N times: a real number is used for every row, else an array of shape (N,).
 fn times(n: usize, t: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    const WHAT: &str = "input `t`";
     let is_array = t
         .cast::<PyUntypedArray>()
         .map(|a| a.ndim() > 0)
-        .unwrap_or(false);
+        .unwrap_or(false)
+        || t.is_instance_of::<PyList>()
+        || t.is_instance_of::<pyo3::types::PyTuple>();
+    let mut out = try_vec(n, "the bank's times")?;
     if !is_array {
-        if let Ok(x) = t.extract::<f64>() {
-            return Ok(vec![x; n]);
-        }
+        let x = real_input(t, WHAT)?;
+        out.extend(core::iter::repeat_n(x, n));
+        return Ok(out);
     }
-    let a = t
-        .extract::<PyArrayLike1<'_, f64, AllowTypeChange>>()
-        .map_err(|_| {
-            StepError::new_err(format!(
-                "input `t` must be a real number or have shape ({n},), got {}",
-                shape_of(t)
-            ))
-        })?;
-    if a.len() != n {
+    let a = real_array(t, WHAT).map_err(as_step_error)?;
+    if a.shape() != [n] {
         return Err(StepError::new_err(format!(
-            "input `t` must be a real number or have shape ({n},), got {}",
-            shape_of(t)
+            "{WHAT} must be a real number or have shape ({n},), got {}",
+            shape_str(a.shape())
         )));
     }
-    Ok(a.as_array().to_vec())
+    let a = a
+        .try_readonly()
+        .map_err(|e| as_step_error(borrow_error(WHAT, e)))?;
+    out.extend(a.as_array().iter().copied());
+    Ok(out)
 }
 
 /// The results of all rows of one step, in row order.
@@ -181,10 +193,10 @@ struct Columns {
 }
 
 impl Columns {
-    fn with_capacity(n: usize) -> Self {
-        Self {
-            rows: Vec::with_capacity(n),
-        }
+    fn for_rows(n: usize) -> PyResult<Self> {
+        Ok(Self {
+            rows: try_vec(n, "the bank's outputs")?,
+        })
     }
 
     #[inline]
@@ -217,12 +229,11 @@ macro_rules! py_bank_output {
         impl Columns {
             fn into_py(self, py: Python<'_>) -> PyResult<PyBankOutput> {
                 let rows = &self.rows;
+                let n = rows.len();
+                let ok = |i: usize| rows.get(i).and_then(|r| r.as_ref().ok());
                 Ok(PyBankOutput {
-                    $($field: {
-                        let col: Vec<_> = rows.iter().map(|r| r.as_ref().ok().map(|o| o.$field)).collect();
-                        kinds::column::$kind(py, &col)?.unbind()
-                    },)*
-                    ok: Array1::from_iter(rows.iter().map(|r| r.is_ok())).into_pyarray(py).unbind(),
+                    $($field: kinds::column::$kind(py, n, |i| ok(i).map(|o| o.$field))?.unbind(),)*
+                    ok: kinds::column::flag(py, n, |i| Some(ok(i).is_some()))?.cast_into::<PyArray1<bool>>()?.unbind(),
                     error: PyList::new(
                         py,
                         rows.iter().map(|r| r.as_ref().err().map(|e| crate::errors::step_error_message(*e))),
@@ -251,6 +262,55 @@ impl PyControllerBank {
             )))
         }
     }
+
+    /// The bank's `params` argument as a list of parameters, and `n`.
+    fn params_arg(
+        params: &Bound<'_, PyAny>,
+        n: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(Vec<PaperParams<f64>>, usize)> {
+        let n = match n {
+            Some(n) if !n.is_none() => {
+                let v = integer(n, "ControllerBank `n`", u64::MAX)?;
+                Some(usize::try_from(v).map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "ControllerBank `n` = {v} is beyond this machine's address space"
+                    ))
+                })?)
+            }
+            _ => None,
+        };
+        if let Ok(p) = params.cast::<PyParams>() {
+            let n = n.ok_or_else(|| {
+                PyValueError::new_err("n is required when params is a single Params")
+            })?;
+            return Ok((vec![p.get().p], n));
+        }
+        let mut v = Vec::new();
+        for item in params
+            .try_iter()
+            .map_err(|_| PyTypeError::new_err("params must be a Params or a sequence of Params"))?
+        {
+            let item = item?;
+            let p = item.cast::<PyParams>().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "params[{}] must be a Params, got {}",
+                    v.len(),
+                    type_name(&item)
+                ))
+            })?;
+            v.push(p.get().p);
+        }
+        if let Some(n) = n {
+            if n != v.len() {
+                return Err(PyValueError::new_err(format!(
+                    "n = {n} but {} Params were given",
+                    v.len()
+                )));
+            }
+        }
+        let n = v.len();
+        Ok((v, n))
+    }
 }
 
 #[pymethods]
@@ -259,47 +319,14 @@ impl PyControllerBank {
     #[pyo3(signature = (params, n = None, dtype = None))]
     fn new(
         params: &Bound<'_, PyAny>,
-        n: Option<usize>,
+        n: Option<&Bound<'_, PyAny>>,
         dtype: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let dtype = match dtype {
             Some(d) => Dtype::from_py(d)?,
             None => Dtype::F64,
         };
-        let (list, n) = if let Ok(p) = params.cast::<PyParams>() {
-            let n = n.ok_or_else(|| {
-                PyValueError::new_err("n is required when params is a single Params")
-            })?;
-            (vec![p.get().p], n)
-        } else {
-            let mut v = Vec::new();
-            for item in params.try_iter().map_err(|_| {
-                PyTypeError::new_err("params must be a Params or a sequence of Params")
-            })? {
-                let item = item?;
-                let p = item.cast::<PyParams>().map_err(|_| {
-                    PyTypeError::new_err(format!(
-                        "params[{}] must be a Params, got {}",
-                        v.len(),
-                        item.get_type()
-                            .name()
-                            .map(|s| s.to_string())
-                            .unwrap_or_default()
-                    ))
-                })?;
-                v.push(p.get().p);
-            }
-            if let Some(n) = n {
-                if n != v.len() {
-                    return Err(PyValueError::new_err(format!(
-                        "n = {n} but {} Params were given",
-                        v.len()
-                    )));
-                }
-            }
-            let n = v.len();
-            (v, n)
-        };
+        let (list, n) = Self::params_arg(params, n)?;
         if n == 0 {
             return Err(PyValueError::new_err(
                 "a bank needs at least one controller",
@@ -317,16 +344,16 @@ impl PyControllerBank {
     }
 
     /// Steps every controller once. `t` is a real number or shape (N,); the vectors have
-    /// shape (N, 3) (any real dtype). A row whose step is rejected keeps its state, gets
-    /// `ok[i] = False`, its message in `error[i]` and NaN outputs; the other rows are
-    /// stepped as usual. A mis-shaped input raises `StepError` and steps nothing.
-    /// The GIL is released while the rows step, so other Python threads run meanwhile
-    /// (a second call on the same bank from another thread raises `RuntimeError`).
+    /// shape (N, 3) (arrays of any real dtype, or lists of real numbers). A row whose step
+    /// is rejected keeps its state, gets `ok[i] = False`, its message in `error[i]` and
+    /// NaN outputs; the other rows are stepped as usual. A mis-shaped input raises
+    /// `StepError`, a value that is not real numbers `TypeError`, and steps nothing.
+    /// The GIL is released while the rows step, so other Python threads run meanwhile;
+    /// a call on the same bank from another thread meanwhile raises `ConcurrentUseError`.
     #[pyo3(signature = (t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot))]
     #[allow(clippy::too_many_arguments)]
     fn step(
-        &mut self,
-        py: Python<'_>,
+        slf: &Bound<'_, Self>,
         t: &Bound<'_, PyAny>,
         xi: &Bound<'_, PyAny>,
         xi_dot: &Bound<'_, PyAny>,
@@ -334,65 +361,70 @@ impl PyControllerBank {
         xi_d_dot: &Bound<'_, PyAny>,
         xi_d_ddot: &Bound<'_, PyAny>,
     ) -> PyResult<PyBankOutput> {
-        let inputs = gather(self.len(), t, [xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot])?;
-        let rows = &mut self.rows;
-        let cols = py.detach(move || match rows {
-            Rows::F64(r) => step_rows(r, &inputs),
-            Rows::F32(r) => step_rows(r, &inputs),
+        let py = slf.py();
+        let n = shared(slf, NAME)?.len();
+        let inputs = gather(n, t, [xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot])?;
+        let mut cols = Columns::for_rows(n)?;
+        let mut this = exclusive(slf, NAME)?;
+        let rows = &mut this.rows;
+        let c = &mut cols;
+        py.detach(move || match rows {
+            Rows::F64(r) => step_rows(r, &inputs, c),
+            Rows::F32(r) => step_rows(r, &inputs, c),
         });
+        drop(this);
         cols.into_py(py)
     }
 
     /// The fast path of `step`: inputs from `inputs`, a float64 array of shape (N, 5, 3)
-    /// (per row: ξ, ξ̇, ξ_d, ξ̇_d, ξ̈_d), outputs written into `out`, a float64 array of
-    /// shape (N, `Output.SIZE`) in the layout of `Output.layout()`; a rejected row keeps its
-    /// state and its `out` row is NaN. Returns `(row, message)` of each rejected row
-    /// (empty when all stepped). The GIL is released while the rows step.
+    /// (per row: ξ, ξ̇, ξ_d, ξ̇_d, ξ̈_d), outputs written into `out`, a writeable
+    /// C-contiguous float64 array of shape (N, `Output.SIZE`) in the layout of
+    /// `Output.layout()`; a rejected row keeps its state and its `out` row is NaN. Returns
+    /// `(row, message)` of each rejected row (empty when all stepped). Wrong arrays raise
+    /// `TypeError`/`ValueError` naming the argument, its shape and dtype. The GIL is
+    /// released while the rows step.
     fn step_into(
-        &mut self,
-        py: Python<'_>,
+        slf: &Bound<'_, Self>,
         t: &Bound<'_, PyAny>,
-        inputs: PyReadonlyArray3<'_, f64>,
-        mut out: PyReadwriteArray2<'_, f64>,
+        inputs: &Bound<'_, PyAny>,
+        out: &Bound<'_, PyAny>,
     ) -> PyResult<Vec<(usize, String)>> {
-        let n = self.len();
+        const INPUTS: &str = "step_into: `inputs`";
+        const OUT: &str = "step_into: `out`";
+        let py = slf.py();
+        let n = shared(slf, NAME)?.len();
         let times = times(n, t)?;
-        if inputs.shape() != [n, 5, 3] {
-            return Err(StepError::new_err(format!(
-                "step_into: `inputs` must have shape ({n}, 5, 3), got {:?}",
-                inputs.shape()
-            )));
-        }
-        if out.shape() != [n, OUTPUT_SIZE] {
-            return Err(PyValueError::new_err(format!(
-                "step_into: `out` must have shape ({n}, {OUTPUT_SIZE}), got {:?}",
-                out.shape()
-            )));
-        }
+        let inputs = f64_array::<Ix3>(inputs, INPUTS, &[n, 5, 3])?;
+        let inputs = inputs.try_readonly().map_err(|e| borrow_error(INPUTS, e))?;
+        let out = f64_array::<Ix2>(out, OUT, &[n, OUTPUT_SIZE])?;
         let v = inputs.as_array();
-        let row = |i: usize, k: usize| Vector3::new(v[[i, k, 0]], v[[i, k, 1]], v[[i, k, 2]]);
-        let gathered: Vec<(f64, Input<f64>)> = (0..n)
-            .map(|i| {
-                (
-                    times[i],
-                    Input {
-                        dt: 0.0,
-                        xi: row(i, 0),
-                        xi_dot: row(i, 1),
-                        xi_d: row(i, 2),
-                        xi_d_dot: row(i, 3),
-                        xi_d_ddot: row(i, 4),
-                    },
-                )
-            })
-            .collect();
+        let at = |i: usize, k: usize, j: usize| v.get([i, k, j]).copied().unwrap_or(f64::NAN);
+        let row = |i: usize, k: usize| Vector3::new(at(i, k, 0), at(i, k, 1), at(i, k, 2));
+        let mut gathered = try_vec(n, "the bank's inputs")?;
+        gathered.extend(times.iter().enumerate().map(|(i, t)| {
+            (
+                *t,
+                Input {
+                    dt: 0.0,
+                    xi: row(i, 0),
+                    xi_dot: row(i, 1),
+                    xi_d: row(i, 2),
+                    xi_d_dot: row(i, 3),
+                    xi_d_ddot: row(i, 4),
+                },
+            )
+        }));
+        let mut out = out.try_readwrite().map_err(|e| borrow_error(OUT, e))?;
         let flat = out.as_slice_mut().map_err(|_| {
-            PyValueError::new_err("step_into: `out` must be a contiguous float64 array")
+            PyValueError::new_err("step_into: `out` must be a C-contiguous float64 array")
         })?;
-        let rows = &mut self.rows;
-        let failed = py.detach(move || match rows {
-            Rows::F64(r) => step_rows_into(r, &gathered, flat),
-            Rows::F32(r) => step_rows_into(r, &gathered, flat),
+        let mut failed = try_vec(n, "the bank's rejections")?;
+        let mut this = exclusive(slf, NAME)?;
+        let rows = &mut this.rows;
+        let f = &mut failed;
+        py.detach(move || match rows {
+            Rows::F64(r) => step_rows_into(r, &gathered, flat, f),
+            Rows::F32(r) => step_rows_into(r, &gathered, flat, f),
         });
         Ok(failed
             .into_iter()
@@ -402,65 +434,90 @@ impl PyControllerBank {
 
     /// Back to the initial state: controller `i` only, or all of them.
     #[pyo3(signature = (i = None))]
-    fn reset(&mut self, i: Option<isize>) -> PyResult<()> {
+    fn reset(slf: &Bound<'_, Self>, i: Option<isize>) -> PyResult<()> {
+        let mut this = exclusive(slf, NAME)?;
         let range = match i {
             Some(i) => {
-                let i = self.index(i)?;
+                let i = this.index(i)?;
                 i..i + 1
             }
-            None => 0..self.len(),
+            None => 0..this.len(),
         };
-        match &mut self.rows {
-            Rows::F64(r) => r[range].iter_mut().for_each(Timed::reset),
-            Rows::F32(r) => r[range].iter_mut().for_each(Timed::reset),
+        match &mut this.rows {
+            Rows::F64(r) => r
+                .iter_mut()
+                .skip(range.start)
+                .take(range.len())
+                .for_each(Timed::reset),
+            Rows::F32(r) => r
+                .iter_mut()
+                .skip(range.start)
+                .take(range.len())
+                .for_each(Timed::reset),
         }
         Ok(())
     }
 
     /// A copy of controller `i`'s state.
-    fn snapshot(&self, i: isize) -> PyResult<PySnapshot> {
-        let i = self.index(i)?;
-        Ok(match &self.rows {
-            Rows::F64(r) => PySnapshot::of(&r[i]),
-            Rows::F32(r) => PySnapshot::of(&r[i]),
-        })
+    fn snapshot(slf: &Bound<'_, Self>, i: isize) -> PyResult<PySnapshot> {
+        let this = shared(slf, NAME)?;
+        let i = this.index(i)?;
+        let snap = match &this.rows {
+            Rows::F64(r) => r.get(i).map(PySnapshot::of),
+            Rows::F32(r) => r.get(i).map(PySnapshot::of),
+        };
+        snap.ok_or_else(|| PyIndexError::new_err(format!("controller index {i} out of range")))
     }
 
     /// Restores controller `i` from `snapshot` (same rules as `Controller.restore`).
-    fn restore(&mut self, i: isize, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
-        let i = self.index(i)?;
-        match &mut self.rows {
-            Rows::F64(r) => snapshot.restore_into(&mut r[i]),
-            Rows::F32(r) => snapshot.restore_into(&mut r[i]),
+    fn restore(slf: &Bound<'_, Self>, i: isize, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
+        let mut this = exclusive(slf, NAME)?;
+        let i = this.index(i)?;
+        let missing = || PyIndexError::new_err(format!("controller index {i} out of range"));
+        match &mut this.rows {
+            Rows::F64(r) => snapshot.restore_into(r.get_mut(i).ok_or_else(missing)?),
+            Rows::F32(r) => snapshot.restore_into(r.get_mut(i).ok_or_else(missing)?),
         }
     }
 
     /// The parameters of every controller.
     #[getter]
-    fn params(&self) -> Vec<PyParams> {
-        let shared = self.params.len() == 1;
-        (0..self.n)
-            .map(|i| PyParams {
-                p: self.params[if shared { 0 } else { i }],
-            })
-            .collect()
+    fn params(slf: &Bound<'_, Self>) -> PyResult<Vec<PyParams>> {
+        let this = shared(slf, NAME)?;
+        let mut out = try_vec(this.n, "the bank's parameters")?;
+        match this.params.as_slice() {
+            [p] => out.extend(core::iter::repeat_n(PyParams { p: *p }, this.n)),
+            ps => out.extend(ps.iter().map(|p| PyParams { p: *p })),
+        }
+        Ok(out)
     }
 
     /// "float64" or "float32".
     #[getter]
-    fn dtype(&self) -> &'static str {
+    fn dtype(slf: &Bound<'_, Self>) -> PyResult<&'static str> {
+        Ok(shared(slf, NAME)?.dtype_name())
+    }
+
+    fn __len__(slf: &Bound<'_, Self>) -> PyResult<usize> {
+        Ok(shared(slf, NAME)?.len())
+    }
+
+    fn __repr__(slf: &Bound<'_, Self>) -> PyResult<String> {
+        let this = shared(slf, NAME)?;
+        Ok(format!(
+            "ControllerBank(n={}, dtype='{}')",
+            this.len(),
+            this.dtype_name()
+        ))
+    }
+}
+
+impl PyControllerBank {
+    fn dtype_name(&self) -> &'static str {
         match self.rows {
             Rows::F64(_) => f64::DTYPE.name(),
             Rows::F32(_) => f32::DTYPE.name(),
         }
-    }
-
-    fn __len__(&self) -> usize {
-        self.len()
-    }
-
-    fn __repr__(&self) -> String {
-        format!("ControllerBank(n={}, dtype='{}')", self.len(), self.dtype())
     }
 }
 

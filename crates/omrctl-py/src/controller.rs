@@ -1,16 +1,20 @@
 //! `Controller` (one controller of either dtype) and `Output` (one step's result).
 
-use crate::convert::{real_named, vec3, vec_to_py};
-use crate::errors::{param_error, step_error};
+use crate::convert::{borrow_error, f64_array, real_input, vec3, vec_to_py};
+use crate::errors::{exclusive, param_error, shared, step_error};
 use crate::kinds;
 use crate::params::PyParams;
 use crate::scalar::{AnyController, Dtype, Scalar};
 use crate::snapshot::PySnapshot;
-use numpy::{PyArray1, PyReadonlyArray2, PyReadwriteArray1, PyUntypedArrayMethods};
+use numpy::ndarray::{Ix1, Ix2};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
 use omrctl_core::{Input, Output, PaperParams};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+
+/// The class name that `ConcurrentUseError` messages give.
+const NAME: &str = "Controller";
 
 /// The adaptive fuzzy sliding-mode controller with prescribed performance.
 ///
@@ -48,10 +52,11 @@ impl PyController {
     ///
     /// Each vector is three real numbers: a list, a tuple or a 1-D array of any real
     /// dtype. Raises `StepError` (a `ValueError`) naming the field for a non-finite input,
-    /// a wrong length or a non-increasing `t`; the state is then unchanged.
+    /// a wrong length or a non-increasing `t`, `TypeError` naming it for a value that is
+    /// not a real number; the state is then unchanged.
     #[pyo3(signature = (t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot))]
     fn step(
-        &mut self,
+        slf: &Bound<'_, Self>,
         t: &Bound<'_, PyAny>,
         xi: &Bound<'_, PyAny>,
         xi_dot: &Bound<'_, PyAny>,
@@ -59,7 +64,7 @@ impl PyController {
         xi_d_dot: &Bound<'_, PyAny>,
         xi_d_ddot: &Bound<'_, PyAny>,
     ) -> PyResult<PyOutput> {
-        let t = real_named(t, "t")?;
+        let t = real_input(t, "input `t`")?;
         let input = Input {
             dt: 0.0,
             xi: vec3(xi, 0)?,
@@ -68,7 +73,7 @@ impl PyController {
             xi_d_dot: vec3(xi_d_dot, 3)?,
             xi_d_ddot: vec3(xi_d_ddot, 4)?,
         };
-        match self.core.step(t, &input) {
+        match exclusive(slf, NAME)?.core.step(t, &input) {
             Ok(o) => Ok(PyOutput { o }),
             Err(e) => Err(step_error(e)),
         }
@@ -76,34 +81,39 @@ impl PyController {
 
     /// The fast path of `step` for tight loops: the same step, reading its inputs from
     /// `inputs`, a float64 array of shape (5, 3) (rows ξ, ξ̇, ξ_d, ξ̇_d, ξ̈_d), and writing
-    /// every output into `out`, a float64 array of shape (`Output.SIZE`,) in the layout
-    /// of `Output.layout()`. Nothing is allocated per call. Raises `StepError` as `step`
-    /// does (then `out` is untouched), `TypeError`/`ValueError` for wrong arrays.
+    /// every output into `out`, a writeable C-contiguous float64 array of shape
+    /// (`Output.SIZE`,) in the layout of `Output.layout()`. Nothing is allocated per call.
+    /// Raises `StepError` as `step` does (then `out` is untouched), `TypeError` naming
+    /// the argument, its shape and dtype for an array of another dtype or a non-array,
+    /// `ValueError` naming it for another shape or a read-only `out`.
     fn step_into(
-        &mut self,
+        slf: &Bound<'_, Self>,
         t: &Bound<'_, PyAny>,
-        inputs: PyReadonlyArray2<'_, f64>,
-        mut out: PyReadwriteArray1<'_, f64>,
+        inputs: &Bound<'_, PyAny>,
+        out: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
-        let t = real_named(t, "t")?;
-        let input = flat_input(&inputs)?;
+        const INPUTS: &str = "step_into: `inputs` (rows xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot)";
+        const OUT: &str = "step_into: `out`";
+        let t = real_input(t, "input `t`")?;
+        let inputs = f64_array::<Ix2>(inputs, INPUTS, &[5, 3])?;
+        let input = flat_input(&inputs.try_readonly().map_err(|e| borrow_error(INPUTS, e))?);
+        let out = f64_array::<Ix1>(out, OUT, &[OUTPUT_SIZE])?;
+        let mut out = out.try_readwrite().map_err(|e| borrow_error(OUT, e))?;
         let out = out.as_slice_mut().map_err(|_| {
-            PyValueError::new_err("step_into: `out` must be a contiguous float64 array")
+            PyValueError::new_err("step_into: `out` must be a C-contiguous float64 array")
         })?;
-        if out.len() != OUTPUT_SIZE {
-            return Err(PyValueError::new_err(format!(
-                "step_into: `out` must have shape ({OUTPUT_SIZE},), got ({},)",
-                out.len()
-            )));
-        }
-        let o = self.core.step(t, &input).map_err(step_error)?;
+        let o = exclusive(slf, NAME)?
+            .core
+            .step(t, &input)
+            .map_err(step_error)?;
         write_flat(&o, out);
         Ok(())
     }
 
     /// Back to the initial state (initial estimates, no history).
-    fn reset(&mut self) {
-        self.core.reset();
+    fn reset(slf: &Bound<'_, Self>) -> PyResult<()> {
+        exclusive(slf, NAME)?.core.reset();
+        Ok(())
     }
 
     /// The estimated input gain `B̂ = Y_aᵀ(θ) ϑ̂_a` (3, 3) at heading `theta` (eq 23), from
@@ -124,20 +134,23 @@ impl PyController {
 
     /// The voltage of the last accepted step, shape (3,): what to keep applying when a
     /// step is rejected (zero before the first step).
-    fn last_u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, &self.core.last_u())
+    fn last_u<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(vec_to_py(slf.py(), &shared(slf, NAME)?.core.last_u()))
     }
 
     /// A copy of the runtime state.
-    fn snapshot(&self) -> PySnapshot {
-        self.core.snapshot()
+    fn snapshot(slf: &Bound<'_, Self>) -> PyResult<PySnapshot> {
+        Ok(shared(slf, NAME)?.core.snapshot())
     }
 
-    /// Replaces the state by `snapshot`. Raises `ValueError` for a non-finite snapshot or
-    /// one of the other dtype (convert it explicitly with `snapshot.astype(...)`); the
-    /// state is then unchanged.
-    fn restore(&mut self, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
-        self.core.restore(&snapshot)
+    /// Replaces the state by `snapshot`, checked against this controller's parameters.
+    /// Raises `ValueError` naming the field for a snapshot this controller cannot be in
+    /// (a non-finite value, a held voltage beyond `u_max`, an estimate outside its box,
+    /// a funnel clock below zero, a `t_prev` no later step can follow) or one of the
+    /// other dtype (convert it explicitly with `snapshot.astype(...)`); the state is
+    /// then unchanged.
+    fn restore(slf: &Bound<'_, Self>, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
+        exclusive(slf, NAME)?.core.restore(&snapshot)
     }
 
     /// The parameters (as given, in float64).
@@ -166,11 +179,11 @@ impl PyController {
     }
 
     fn __getstate__(&self) -> PySnapshot {
-        self.snapshot()
+        self.core.snapshot()
     }
 
-    fn __setstate__(&mut self, state: PyRef<'_, PySnapshot>) -> PyResult<()> {
-        self.core.restore(&state)
+    fn __setstate__(slf: &Bound<'_, Self>, state: PyRef<'_, PySnapshot>) -> PyResult<()> {
+        exclusive(slf, NAME)?.core.restore(&state)
     }
 }
 
@@ -212,12 +225,15 @@ macro_rules! py_output {
             v
         }
 
-        /// Writes `o` into `out` (`OUTPUT_SIZE` floats) in the flat layout.
+        /// Writes `o` into `out` (`OUTPUT_SIZE` floats) in the flat layout (a shorter
+        /// `out` gets the fields that fit).
         #[inline]
         pub fn write_flat(o: &Output<f64>, out: &mut [f64]) {
             let mut at = 0;
             $(
-                flat::$kind::write(&o.$field, &mut out[at..at + flat::$kind::LEN]);
+                if let Some(dst) = out.get_mut(at..at + flat::$kind::LEN) {
+                    flat::$kind::write(&o.$field, dst);
+                }
                 at += flat::$kind::LEN;
             )*
             let _ = at;
@@ -279,21 +295,27 @@ mod flat {
         pub const LEN: usize = 3;
         #[inline]
         pub fn write(v: &Vector3<f64>, out: &mut [f64]) {
-            out.copy_from_slice(v.as_slice());
+            for (o, x) in out.iter_mut().zip(v.iter()) {
+                *o = *x;
+            }
         }
     }
     pub mod scalar {
         pub const LEN: usize = 1;
         #[inline]
         pub fn write(x: &f64, out: &mut [f64]) {
-            out[0] = *x;
+            if let Some(o) = out.first_mut() {
+                *o = *x;
+            }
         }
     }
     pub mod flag {
         pub const LEN: usize = 1;
         #[inline]
         pub fn write(x: &bool, out: &mut [f64]) {
-            out[0] = if *x { 1.0 } else { 0.0 };
+            if let Some(o) = out.first_mut() {
+                *o = if *x { 1.0 } else { 0.0 };
+            }
         }
     }
 }
@@ -313,24 +335,19 @@ mod widen {
     }
 }
 
-/// The (5, 3) input array of `step_into` as the core's input (rows ξ, ξ̇, ξ_d, ξ̇_d, ξ̈_d).
+/// The (5, 3) input array of `step_into` (its shape checked by the caller) as the core's
+/// input (rows ξ, ξ̇, ξ_d, ξ̇_d, ξ̈_d).
 #[inline]
-pub(crate) fn flat_input(a: &PyReadonlyArray2<'_, f64>) -> PyResult<Input<f64>> {
-    if a.shape() != [5, 3] {
-        return Err(PyValueError::new_err(format!(
-            "step_into: `inputs` must have shape (5, 3) (rows xi, xi_dot, xi_d, xi_d_dot, \
-             xi_d_ddot), got {:?}",
-            a.shape()
-        )));
-    }
+pub(crate) fn flat_input(a: &PyReadonlyArray2<'_, f64>) -> Input<f64> {
     let v = a.as_array();
-    let row = |k: usize| nalgebra::Vector3::new(v[[k, 0]], v[[k, 1]], v[[k, 2]]);
-    Ok(Input {
+    let at = |k: usize, j: usize| v.get([k, j]).copied().unwrap_or(f64::NAN);
+    let row = |k: usize| nalgebra::Vector3::new(at(k, 0), at(k, 1), at(k, 2));
+    Input {
         dt: 0.0,
         xi: row(0),
         xi_dot: row(1),
         xi_d: row(2),
         xi_d_dot: row(3),
         xi_d_ddot: row(4),
-    })
+    }
 }

@@ -1,10 +1,12 @@
-//! Exceptions. Both derive from `ValueError`, and their messages are the core's `Display`,
-//! which names the offending field. (The orphan rule forbids `From<core error> for PyErr`
+//! Exceptions. `StepError` and `ParamError` derive from `ValueError`, and their messages
+//! are the core's `Display`, which names the offending field; `ConcurrentUseError`
+//! derives from `RuntimeError`. (The orphan rule forbids `From<core error> for PyErr`
 //! here, so the conversions are plain functions.)
 
 use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
-use pyo3::PyErr;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::{PyClass, PyErr};
 
 create_exception!(
     omrctl,
@@ -32,6 +34,9 @@ pub fn step_error_message(e: omrctl_core::StepError) -> String {
              previous step (a stalled loop or a clock jump); state unchanged, and the next \
              interval is measured from this `t`"
             .into(),
+        omrctl_core::StepError::Overflow { field: "t" } => "input `t` is beyond the clock's \
+             range |t| <= 2^52 * dt_max, from which no later step could follow; state unchanged"
+            .into(),
         omrctl_core::StepError::TimeNotIncreasing => {
             "input `t` must increase strictly from one step to the next; state unchanged".into()
         }
@@ -49,4 +54,38 @@ pub fn step_error(e: omrctl_core::StepError) -> PyErr {
 #[cold]
 pub fn param_error(e: omrctl_core::ParamError) -> PyErr {
     ParamError::new_err(e.to_string())
+}
+
+create_exception!(
+    omrctl,
+    ConcurrentUseError,
+    PyRuntimeError,
+    "A controller, bank or estimator used by two threads at once: one object is used by \
+     one thread at a time (a controller shared between threads needs a lock; a bank is \
+     not stepped from two threads). Raised by the call that overlaps another on the same \
+     object, which then changes nothing; objects of their own run in parallel."
+);
+
+#[cold]
+fn concurrent_use(what: &str) -> PyErr {
+    ConcurrentUseError::new_err(format!(
+        "this {what} is in use by another call (another thread): one {what} is used by \
+         one thread at a time; nothing was changed"
+    ))
+}
+
+/// `slf` borrowed for a call that changes it; `ConcurrentUseError` naming `what` (the
+/// Python class) when another call holds it. Every binding type's mutating methods take
+/// `slf: &Bound<Self>` and borrow through this.
+pub fn exclusive<'py, T: PyClass<Frozen = pyo3::pyclass::boolean_struct::False>>(
+    slf: &Bound<'py, T>,
+    what: &str,
+) -> PyResult<PyRefMut<'py, T>> {
+    slf.try_borrow_mut().map_err(|_| concurrent_use(what))
+}
+
+/// `slf` borrowed for a call that reads it; `ConcurrentUseError` when a call that
+/// changes it is running (a bank's step, without the GIL, in another thread).
+pub fn shared<'py, T: PyClass>(slf: &Bound<'py, T>, what: &str) -> PyResult<PyRef<'py, T>> {
+    slf.try_borrow().map_err(|_| concurrent_use(what))
 }

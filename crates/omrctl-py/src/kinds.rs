@@ -6,20 +6,13 @@
 //! `repr`.
 #![allow(missing_docs)]
 
-use crate::convert::{mat_from_py, mat_to_py, vec_from_py, vec_to_py};
+pub use crate::convert::type_name;
+use crate::convert::{mat_from_py, mat_to_py, real, vec_from_py, vec_to_py};
 use nalgebra::{SMatrix, Vector3};
 use numpy::PyArray1;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyBool;
-
-/// The type name of `v`, for error messages.
-pub fn type_name(v: &Bound<'_, PyAny>) -> String {
-    v.get_type()
-        .name()
-        .map(|n| n.to_string())
-        .unwrap_or_else(|_| "?".into())
-}
 
 /// `Err` naming `what` and the fields of `names` that `d` lacks (`from_dict`'s check).
 pub fn require_fields(
@@ -49,41 +42,58 @@ pub fn fmt_floats(xs: &[f64]) -> String {
 }
 
 /// An output column of `n` rows of one kind, as a numpy array ((n, 3) or (n,)), with
-/// NaN (false for flags) in the rows that failed.
+/// NaN (false for flags) in the rows that failed; `row(i)` is row `i`'s value. The
+/// buffers are allocated with [`crate::convert::try_vec`] (a `MemoryError`, not an abort).
 pub mod column {
     use super::*;
+    use crate::convert::try_vec;
     use numpy::ndarray::{Array1, Array2};
     use numpy::IntoPyArray;
     pub fn vec3<'py>(
         py: Python<'py>,
-        rows: &[Option<Vector3<f64>>],
+        n: usize,
+        row: impl Fn(usize) -> Option<Vector3<f64>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let a = Array2::from_shape_fn((rows.len(), 3), |(i, j)| rows[i].map_or(f64::NAN, |v| v[j]));
+        let len = n
+            .checked_mul(3)
+            .ok_or_else(|| PyValueError::new_err("output column too long"))?;
+        let mut data = try_vec(len, "an output column")?;
+        for i in 0..n {
+            let v = row(i).unwrap_or_else(|| Vector3::repeat(f64::NAN));
+            data.extend_from_slice(v.as_slice());
+        }
+        let a = Array2::from_shape_vec((n, 3), data)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(a.into_pyarray(py).into_any())
     }
-    pub fn scalar<'py>(py: Python<'py>, rows: &[Option<f64>]) -> PyResult<Bound<'py, PyAny>> {
-        let a = Array1::from_iter(rows.iter().map(|x| x.unwrap_or(f64::NAN)));
-        Ok(a.into_pyarray(py).into_any())
+    pub fn scalar<'py>(
+        py: Python<'py>,
+        n: usize,
+        row: impl Fn(usize) -> Option<f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mut data = try_vec(n, "an output column")?;
+        data.extend((0..n).map(|i| row(i).unwrap_or(f64::NAN)));
+        Ok(Array1::from_vec(data).into_pyarray(py).into_any())
     }
-    pub fn flag<'py>(py: Python<'py>, rows: &[Option<bool>]) -> PyResult<Bound<'py, PyAny>> {
-        let a = Array1::from_iter(rows.iter().map(|x| x.unwrap_or(false)));
-        Ok(a.into_pyarray(py).into_any())
+    pub fn flag<'py>(
+        py: Python<'py>,
+        n: usize,
+        row: impl Fn(usize) -> Option<bool>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mut data = try_vec(n, "an output column")?;
+        data.extend((0..n).map(|i| row(i).unwrap_or(false)));
+        Ok(Array1::from_vec(data).into_pyarray(py).into_any())
     }
 }
 
-/// A real number (float, int, numpy scalar).
+/// A real number under the type policy of [`crate::convert`].
 pub mod scalar {
     use super::*;
     pub fn get<'py>(py: Python<'py>, x: &f64) -> PyResult<Bound<'py, PyAny>> {
         Ok(x.into_pyobject(py)?.into_any())
     }
     pub fn set(x: &mut f64, v: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
-        *x = v.extract::<f64>().map_err(|_| {
-            PyTypeError::new_err(format!(
-                "{what} must be a real number, got {}",
-                type_name(v)
-            ))
-        })?;
+        *x = real(v, what)?;
         Ok(())
     }
     pub fn repr(x: &f64) -> String {
@@ -143,7 +153,7 @@ macro_rules! named_enum {
                         let names = [$(concat!("\"", $name, "\"")),+].join(" or ");
                         return Err(PyValueError::new_err(format!(
                             "{what} must be {names}, got {}",
-                            v.repr()?
+                            crate::convert::short_repr(v)
                         )));
                     }
                 };

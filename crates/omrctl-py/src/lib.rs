@@ -7,10 +7,23 @@
 //! `Controller` and its `Output`), [`snapshot`] (the picklable `Snapshot` of the runtime
 //! state), [`bank`] (`ControllerBank`, N controllers stepped in one call without the GIL),
 //! [`convert`] (numpy ↔ nalgebra, the only place that deals with row- versus column-major
-//! order) and [`errors`] (the exception types).
+//! order, and the type policy every binding reads its numbers under) and [`errors`] (the
+//! exception types, and the one-thread-at-a-time borrow of a binding object).
 //!
 //! Every controller runs on `f64` or `f32` ([`scalar::Dtype`]); the Python side always
 //! sees `float64` numbers except in a `float32` snapshot, which keeps its own bits.
+
+// No Rust panic may cross into Python: no unwrap/expect, no panicking macro, no slice
+// index that can fail (tests/test_bank_limits.py checks that these stay denied).
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::unreachable,
+    clippy::todo,
+    clippy::unimplemented,
+    clippy::indexing_slicing
+)]
 
 pub mod bank;
 pub mod controller;
@@ -35,7 +48,7 @@ mod _omrctl {
     #[pymodule_export]
     use crate::controller::{PyController, PyOutput};
     #[pymodule_export]
-    use crate::errors::{ParamError, StepError};
+    use crate::errors::{ConcurrentUseError, ParamError, StepError};
     #[pymodule_export]
     use crate::model::PyRobotModel;
     #[pymodule_export]

@@ -55,24 +55,17 @@ impl PyRobotModel {
     #[pyo3(signature = (m, J, r, l, a, b))]
     #[allow(non_snake_case)]
     fn new(
-        m: f64,
-        J: f64,
-        r: f64,
-        l: f64,
+        m: &Bound<'_, PyAny>,
+        J: &Bound<'_, PyAny>,
+        r: &Bound<'_, PyAny>,
+        l: &Bound<'_, PyAny>,
         a: &Bound<'_, PyAny>,
         b: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let mut out = Self {
-            m: RobotModel {
-                m,
-                j: J,
-                r,
-                l,
-                ..RobotModel::paper()
-            },
-        };
-        out.set("a", a)?;
-        out.set("b", b)?;
+        let mut out = Self::paper();
+        for (name, v) in MODEL_FIELDS.iter().zip([m, J, r, l, a, b]) {
+            out.set(name, v)?;
+        }
         Self::checked(out.m)
     }
 

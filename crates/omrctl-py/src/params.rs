@@ -25,7 +25,12 @@ pub struct PyParams {
     pub p: PaperParams<f64>,
 }
 
-fn paper_case(case: i64) -> PyResult<PaperCase> {
+/// The `case` argument (an integer, 1 or 2, under the type policy of [`crate::convert`]).
+fn paper_case(case: Option<&Bound<'_, PyAny>>) -> PyResult<PaperCase> {
+    let case = match case {
+        Some(c) => crate::convert::integer(c, "`case`", u64::MAX)?,
+        None => 1,
+    };
     match case {
         1 => Ok(PaperCase::Case1),
         2 => Ok(PaperCase::Case2),
@@ -89,10 +94,11 @@ macro_rules! py_params {
             /// `theta_a_hat_0`, `theta_b_hat_0` drawn from U[0, 0.2) with `seed` (default
             /// `PAPER_SEED`). The paper's law: no prior, no projection.
             #[staticmethod]
-            #[pyo3(signature = (case = 1, *, seed = None))]
-            fn paper(case: i64, seed: Option<u64>) -> PyResult<Self> {
+            #[pyo3(signature = (case = None, *, seed = None))]
+            fn paper(case: Option<&Bound<'_, PyAny>>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
                 let mut p = PaperParams::<f64>::paper(paper_case(case)?);
-                if let Some(seed) = seed {
+                if let Some(seed) = seed.filter(|s| !s.is_none()) {
+                    let seed = crate::convert::integer(seed, "`seed`", u64::MAX)?;
                     p = p.with_random_estimates(seed, 0.0, 0.2);
                 }
                 Ok(Self { p })
@@ -104,8 +110,8 @@ macro_rules! py_params {
             /// a known part of η, and gains tuned as the PID baseline is
             /// (docs/derivation.md §9).
             #[staticmethod]
-            #[pyo3(signature = (case = 1, model = None))]
-            fn recommended(case: i64, model: Option<PyRef<'_, PyRobotModel>>) -> PyResult<Self> {
+            #[pyo3(signature = (case = None, model = None))]
+            fn recommended(case: Option<&Bound<'_, PyAny>>, model: Option<PyRef<'_, PyRobotModel>>) -> PyResult<Self> {
                 let m = model.map(|m| m.m).unwrap_or_else(omrctl_core::RobotModel::paper);
                 m.validate().map_err(param_error)?;
                 Ok(Self { p: PaperParams::recommended(paper_case(case)?, &m) })

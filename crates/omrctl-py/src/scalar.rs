@@ -135,6 +135,19 @@ pub struct Timed<T: Real> {
     /// accepted one: the next interval is measured from it. Not part of a snapshot (like
     /// the C interface's tick reference).
     pub stall: Option<f64>,
+    /// The clock's range, [`clock_limit`] of `dt_max`: a step's `t` and a restored
+    /// `t_prev` lie in `[-t_limit, t_limit]`.
+    pub t_limit: f64,
+}
+
+/// The range of the Python-side clock for an interval limit `dt_max`: `|t| ≤ 2⁵² dt_max`.
+/// Within it neighbouring floats are at most `dt_max` apart (the spacing at `t` is at
+/// most `|t| 2⁻⁵²`), so some later `t` can always follow an accepted one; beyond it (say
+/// `t = 1e300`) none could, and a controller that took such a `t` would reject every
+/// later step. With `dt_max = 1 s` the range is ±4.5e15 s; Unix times fit for any
+/// `dt_max` down to 1 µs.
+pub fn clock_limit(dt_max: f64) -> f64 {
+    dt_max * 4_503_599_627_370_496.0
 }
 
 impl<T: Scalar> Timed<T> {
@@ -144,19 +157,25 @@ impl<T: Scalar> Timed<T> {
             ctrl: PaperController::new(cast_params(p))?,
             t_prev: 0.0,
             stall: None,
+            t_limit: clock_limit(p.guard.dt_max),
         })
     }
 
     /// One step at time `t` (`i.dt` is ignored: the interval comes from `t`). A
-    /// non-finite `t` or one that does not increase is rejected, naming `t`; on any error
+    /// non-finite `t`, one beyond the clock's range ([`clock_limit`], reported as an
+    /// `Overflow` of `t`) or one that does not increase is rejected, naming `t`; on any error
     /// the controller's state (and its snapshot) is unchanged. After a step rejected
     /// because its interval exceeds `dt_max` (a stall), the next interval is measured from
     /// that step's `t`, so one stall costs one sample, as with the C interface's tick
     /// counter.
     #[inline]
     pub fn step(&mut self, t: f64, i: &Input<f64>) -> Result<Output<f64>, StepError> {
-        if !t.is_finite() {
-            return Err(StepError::NonFinite { field: "t" });
+        if t.is_nan() || t.abs() > self.t_limit {
+            return Err(if t.is_finite() {
+                StepError::Overflow { field: "t" }
+            } else {
+                StepError::NonFinite { field: "t" }
+            });
         }
         let first = self.ctrl.state().steps == 0;
         let dt = if first {

@@ -3,7 +3,7 @@
 //! from a dict of numpy arrays. A snapshot keeps the dtype of the controller it came from,
 //! so restoring it continues bit for bit.
 
-use crate::convert::{mat_from_py, mat_to_py, vec_from_py, vec_to_py};
+use crate::convert::{integer, mat_from_py, mat_to_py, real, vec_from_py, vec_to_py};
 use crate::scalar::{Dtype, PaperState, Scalar, Timed, NB};
 use numpy::{PyArray1, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use omrctl_core::Estimates;
@@ -51,18 +51,16 @@ fn values<T: Scalar>(s: &PaperState<T>) -> Vec<(String, f64)> {
     let e = &s.est;
     for i in 0..6 {
         for j in 0..3 {
-            out.push((
-                format!("theta_a_hat[{i}, {j}]"),
-                e.theta_a_hat[(i, j)].widen(),
-            ));
+            if let Some(x) = e.theta_a_hat.get((i, j)) {
+                out.push((format!("theta_a_hat[{i}, {j}]"), x.widen()));
+            }
         }
     }
     for i in 0..NB {
         for j in 0..3 {
-            out.push((
-                format!("theta_b_hat[{i}, {j}]"),
-                e.theta_b_hat[(i, j)].widen(),
-            ));
+            if let Some(x) = e.theta_b_hat.get((i, j)) {
+                out.push((format!("theta_b_hat[{i}, {j}]"), x.widen()));
+            }
         }
     }
     for (name, v) in [
@@ -70,8 +68,8 @@ fn values<T: Scalar>(s: &PaperState<T>) -> Vec<(String, f64)> {
         ("u_prev", s.u_prev),
         ("q_u_a_prev", s.q_u_a_prev),
     ] {
-        for i in 0..3 {
-            out.push((format!("{name}[{i}]"), v[i].widen()));
+        for (i, x) in v.iter().enumerate() {
+            out.push((format!("{name}[{i}]"), x.widen()));
         }
     }
     out.push(("elapsed".into(), s.elapsed.widen()));
@@ -124,12 +122,6 @@ fn from_dict<T: Scalar>(d: &Bound<'_, PyDict>) -> PyResult<PaperState<T>> {
             .ok_or_else(|| PyValueError::new_err(format!("snapshot is missing `{k}`")))
     };
     let what = |k: &str| format!("snapshot `{k}`");
-    let real = |k: &str| -> PyResult<T> {
-        get(k)?
-            .extract::<f64>()
-            .map(T::narrow)
-            .map_err(|_| PyValueError::new_err(format!("{} must be a real number", what(k))))
-    };
     Ok(PaperState {
         est: Estimates {
             theta_a_hat: mat_from_py(&get("theta_a_hat")?, &what("theta_a_hat"))?,
@@ -138,10 +130,8 @@ fn from_dict<T: Scalar>(d: &Bound<'_, PyDict>) -> PyResult<PaperState<T>> {
         },
         u_prev: vec_from_py(&get("u_prev")?, &what("u_prev"), false)?,
         q_u_a_prev: vec_from_py(&get("q_u_a_prev")?, &what("q_u_a_prev"), false)?,
-        elapsed: real("elapsed")?,
-        steps: get("steps")?.extract::<u64>().map_err(|_| {
-            PyValueError::new_err("snapshot `steps` must be a non-negative integer")
-        })?,
+        elapsed: T::narrow(real(&get("elapsed")?, &what("elapsed"))?),
+        steps: integer(&get("steps")?, &what("steps"), u64::MAX)?,
     })
 }
 
@@ -218,7 +208,10 @@ impl PySnapshot {
         }
     }
 
-    /// Restores into `c`: rejects another dtype or a non-finite value (naming it), leaving
+    /// Restores into `c`: rejects another dtype, a non-finite value, a `t_prev` beyond
+    /// the clock's range ([`crate::scalar::clock_limit`]) and a state the core's
+    /// `check_state` refuses against `c`'s parameters (a held voltage beyond `u_max`, an
+    /// estimate outside its box, a negative funnel clock), naming the field and leaving
     /// `c` as it was.
     pub fn restore_into<T: Scalar>(&self, c: &mut Timed<T>) -> PyResult<()> {
         let Some(state) = T::unwrap_state(&self.s) else {
@@ -238,9 +231,20 @@ impl PySnapshot {
         if !self.t_prev.is_finite() {
             return Err(PyValueError::new_err("snapshot `t_prev` is not finite"));
         }
-        c.ctrl
-            .restore(*state)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        if self.t_prev.abs() > c.t_limit {
+            return Err(PyValueError::new_err(format!(
+                "snapshot `t_prev` = {:e} is beyond the clock's range |t| <= 2^52 * dt_max \
+                 = {:e}, from which no later step could follow",
+                self.t_prev, c.t_limit
+            )));
+        }
+        c.ctrl.restore(*state).map_err(|e| {
+            PyValueError::new_err(format!(
+                "snapshot `{}`: {}",
+                e.field.trim_start_matches("state."),
+                e.reason
+            ))
+        })?;
         c.t_prev = self.t_prev;
         c.stall = None;
         Ok(())
@@ -305,11 +309,11 @@ impl PySnapshot {
                 }
             }
         };
-        let t_prev = d
-            .get_item("t_prev")?
-            .ok_or_else(|| PyValueError::new_err("snapshot is missing `t_prev`"))?
-            .extract::<f64>()
-            .map_err(|_| PyValueError::new_err("snapshot `t_prev` must be a real number"))?;
+        let t_prev = real(
+            &d.get_item("t_prev")?
+                .ok_or_else(|| PyValueError::new_err("snapshot is missing `t_prev`"))?,
+            "snapshot `t_prev`",
+        )?;
         let snap = Self {
             s: match dtype {
                 Dtype::F64 => AnyState::F64(from_dict(d)?),
@@ -318,10 +322,8 @@ impl PySnapshot {
             t_prev,
         };
         if let Some(c) = d.get_item("checksum")? {
-            let stored: u32 = c.extract().map_err(|_| {
-                PyValueError::new_err("snapshot `checksum` must be an integer in [0, 2**32)")
-            })?;
-            if stored != snap.checksum() {
+            let stored = integer(&c, "snapshot `checksum`", u64::from(u32::MAX))?;
+            if stored != u64::from(snap.checksum()) {
                 return Err(PyValueError::new_err(format!(
                     "snapshot `checksum` {stored:#010x} does not match its contents \
                      ({:#010x}): the snapshot is corrupted; it was not restored",
