@@ -845,7 +845,11 @@ mod tests {
         // A weight at 0.6 · MAX where the basis is ~0: the FLS output stays finite.
         let far = 44; // the rule of the largest pose and velocity terms of the third axis
         s.est.theta_b_hat[(far, 0)] = 0.6 * f64::MAX;
-        c.restore(s).unwrap();
+        // No step produces such a weight, so `restore` refuses it (`check_state`); the
+        // state is set directly to exercise the step's own guard.
+        assert_eq!(c.restore(s).map_err(|e| e.field), Err("state.theta_b_hat"));
+        c.state = s;
+        c.theta_b_bound = adapt::amax(&c.state.est.theta_b_hat);
         assert_eq!(c.theta_b_bound, 0.6 * f64::MAX);
         // A step that adapts: the bound's sum exceeds half the largest value.
         let before = c.snapshot();

@@ -284,6 +284,21 @@ pub fn f64_array<'py, D: Dimension>(
     what: &str,
     shape: &[usize],
 ) -> PyResult<Bound<'py, PyArray<f64, D>>> {
+    if let Ok(a) = obj.cast::<PyArray<f64, D>>() {
+        if a.shape() == shape {
+            return Ok(a.clone());
+        }
+    }
+    f64_array_error(obj, what, shape)
+}
+
+/// Why `obj` is not a float64 array of `shape` (the cold path of [`f64_array`]).
+#[cold]
+fn f64_array_error<'py, D: Dimension>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArray<f64, D>>> {
     let expected = || {
         format!(
             "{what} must be a float64 array of shape {}",
