@@ -292,3 +292,33 @@ def test_snapshot_from_dict_refuses_non_reals_naming_the_key(key: str, value: An
     d[key] = value
     with pytest.raises(TypeError, match=f"`{key}`"):
         omrctl.Snapshot.from_dict(d)
+
+
+# --------------------------------------------------------------------------- other arguments
+
+
+@pytest.mark.parametrize("i", [True, 0.0, "0", np.float64(0.0)])
+def test_a_bank_row_index_must_be_an_integer(i: Any) -> None:
+    b = omrctl.ControllerBank(omrctl.Params.paper(1), n=2)
+    for call in (lambda: b.snapshot(i), lambda: b.reset(i), lambda: b.restore(i, b.snapshot(0))):
+        with pytest.raises(TypeError, match="`i`"):
+            call()
+    assert b.snapshot(np.int64(-1)) == b.snapshot(1)
+
+
+@pytest.mark.parametrize("theta", [True, "0.1", 1j, None])
+def test_a_heading_must_be_a_real_number(theta: Any) -> None:
+    with pytest.raises(TypeError, match="`theta`"):
+        omrctl.RobotModel.paper().input_gain(theta)
+    with pytest.raises(TypeError, match="`theta`"):
+        omrctl.Controller(omrctl.Params.paper(1)).input_gain_estimate(theta)
+    assert omrctl.RobotModel.paper().input_gain(np.float32(0.5)).shape == (3, 3)
+
+
+@pytest.mark.parametrize("field", [n for n, kind, _ in omrctl.Params.schema() if kind in ("realisation", "leak")])
+@pytest.mark.parametrize("value", [b"zero", 0, True, None, ["zero"]])
+def test_an_enum_field_takes_only_a_string(field: str, value: Any) -> None:
+    with pytest.raises(TypeError, match=f"`{field}`"):
+        omrctl.Params.paper(1).replace(**{field: value})
+    with pytest.raises(ValueError, match=f"`{field}`"):
+        omrctl.Params.paper(1).replace(**{field: "no such"})

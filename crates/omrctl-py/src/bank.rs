@@ -3,8 +3,8 @@
 
 use crate::controller::{write_flat, OUTPUT_FIELDS, OUTPUT_SIZE};
 use crate::convert::{
-    as_step_error, borrow_error, f64_array, integer, real_array, real_input, shape_str, try_vec,
-    type_name, INPUT_WHAT,
+    as_step_error, borrow_error, f64_array, integer, real_array, real_input, shape_str,
+    signed_integer, try_vec, type_name, INPUT_WHAT,
 };
 use crate::errors::{exclusive, param_error, shared, StepError};
 use crate::kinds;
@@ -251,6 +251,17 @@ impl PyControllerBank {
         self.n
     }
 
+    /// Row `i` (an integer under the type policy; negative from the end).
+    fn row_index(&self, i: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let i = signed_integer(
+            i,
+            "controller index `i`",
+            i128::from(i64::MIN),
+            i128::from(i64::MAX),
+        )?;
+        self.index(isize::try_from(i).unwrap_or(isize::MAX))
+    }
+
     fn index(&self, i: isize) -> PyResult<usize> {
         let n = self.len() as isize;
         let j = if i < 0 { i + n } else { i };
@@ -434,11 +445,11 @@ impl PyControllerBank {
 
     /// Back to the initial state: controller `i` only, or all of them.
     #[pyo3(signature = (i = None))]
-    fn reset(slf: &Bound<'_, Self>, i: Option<isize>) -> PyResult<()> {
+    fn reset(slf: &Bound<'_, Self>, i: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let mut this = exclusive(slf, NAME)?;
-        let range = match i {
+        let range = match i.filter(|i| !i.is_none()) {
             Some(i) => {
-                let i = this.index(i)?;
+                let i = this.row_index(i)?;
                 i..i + 1
             }
             None => 0..this.len(),
@@ -459,9 +470,9 @@ impl PyControllerBank {
     }
 
     /// A copy of controller `i`'s state.
-    fn snapshot(slf: &Bound<'_, Self>, i: isize) -> PyResult<PySnapshot> {
+    fn snapshot(slf: &Bound<'_, Self>, i: &Bound<'_, PyAny>) -> PyResult<PySnapshot> {
         let this = shared(slf, NAME)?;
-        let i = this.index(i)?;
+        let i = this.row_index(i)?;
         let snap = match &this.rows {
             Rows::F64(r) => r.get(i).map(PySnapshot::of),
             Rows::F32(r) => r.get(i).map(PySnapshot::of),
@@ -470,9 +481,13 @@ impl PyControllerBank {
     }
 
     /// Restores controller `i` from `snapshot` (same rules as `Controller.restore`).
-    fn restore(slf: &Bound<'_, Self>, i: isize, snapshot: PyRef<'_, PySnapshot>) -> PyResult<()> {
+    fn restore(
+        slf: &Bound<'_, Self>,
+        i: &Bound<'_, PyAny>,
+        snapshot: PyRef<'_, PySnapshot>,
+    ) -> PyResult<()> {
         let mut this = exclusive(slf, NAME)?;
-        let i = this.index(i)?;
+        let i = this.row_index(i)?;
         let missing = || PyIndexError::new_err(format!("controller index {i} out of range"));
         match &mut this.rows {
             Rows::F64(r) => snapshot.restore_into(r.get_mut(i).ok_or_else(missing)?),

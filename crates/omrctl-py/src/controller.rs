@@ -122,14 +122,15 @@ impl PyController {
     fn input_gain_estimate<'py>(
         &self,
         py: Python<'py>,
-        theta: f64,
-    ) -> Bound<'py, numpy::PyArray2<f64>> {
+        theta: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let theta = crate::convert::real(theta, "`theta`")?;
         let y = omrctl_core::kinematics::y_a_transpose(theta, self.params.law.l);
         let th = match &self.core {
             AnyController::F64(c) => c.ctrl.state().est.theta_a_hat,
             AnyController::F32(c) => c.ctrl.state().est.theta_a_hat.map(f64::from),
         };
-        crate::convert::mat_to_py(py, &(y * th))
+        Ok(crate::convert::mat_to_py(py, &(y * th)))
     }
 
     /// The voltage of the last accepted step, shape (3,): what to keep applying when a

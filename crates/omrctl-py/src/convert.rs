@@ -144,6 +144,13 @@ fn not_real(obj: &Bound<'_, PyAny>, what: &str) -> PyErr {
 /// numpy integer scalar; bool, float and everything else are a `TypeError` naming it,
 /// a value out of range a `ValueError` naming it.
 pub fn integer(obj: &Bound<'_, PyAny>, what: &str, max: u64) -> PyResult<u64> {
+    let v = signed_integer(obj, what, 0, i128::from(max))?;
+    u64::try_from(v).map_err(|_| PyValueError::new_err(format!("{what} is out of range")))
+}
+
+/// An integer in `[lo, hi]` for `what` (an index may be negative), under the same
+/// policy as [`integer`].
+pub fn signed_integer(obj: &Bound<'_, PyAny>, what: &str, lo: i128, hi: i128) -> PyResult<i128> {
     let is_int = !obj.is_instance_of::<PyBool>()
         && (obj.is_instance_of::<PyInt>() || matches!(numpy_scalar_kind(obj)?, Some(b'i' | b'u')));
     if !is_int {
@@ -154,7 +161,7 @@ pub fn integer(obj: &Bound<'_, PyAny>, what: &str, max: u64) -> PyResult<u64> {
     }
     let out_of_range = || {
         PyValueError::new_err(format!(
-            "{what} must be an integer in [0, {max}], got {}",
+            "{what} must be an integer in [{lo}, {hi}], got {}",
             short_repr(obj)
         ))
     };
@@ -162,10 +169,11 @@ pub fn integer(obj: &Bound<'_, PyAny>, what: &str, max: u64) -> PyResult<u64> {
         .call_method0("__index__")?
         .extract()
         .map_err(|_| out_of_range())?;
-    u64::try_from(v)
-        .ok()
-        .filter(|v| *v <= max)
-        .ok_or_else(out_of_range)
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(out_of_range())
+    }
 }
 
 /// `repr(obj)` cut to 40 characters (a value in an error message must not be its size).
@@ -198,6 +206,12 @@ pub fn real_array<'py>(
     let py = obj.py();
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
         return Ok(a.clone());
+    }
+    if let Ok(a) = obj.cast::<PyArrayDyn<f32>>() {
+        // Widened here, exactly: numpy's cast would warn about a signalling NaN's bits
+        // (a float32 snapshot corrupted in storage), which is refused later anyway.
+        let r = a.try_readonly().map_err(|e| borrow_error(what, e))?;
+        return Ok(r.as_array().mapv(f64::from).into_pyarray(py));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         check_items(obj, what, 0)?;

@@ -147,6 +147,13 @@ macro_rules! named_enum {
                 Ok(name(x).into_pyobject(py)?.into_any())
             }
             pub fn set(x: &mut $ty, v: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+                if !v.is_instance_of::<pyo3::types::PyString>() {
+                    let names = [$(concat!("\"", $name, "\"")),+].join(" or ");
+                    return Err(PyTypeError::new_err(format!(
+                        "{what} must be the string {names}, got {}",
+                        type_name(v)
+                    )));
+                }
                 *x = match v.extract::<String>().as_deref() {
                     $(Ok($name) => $variant,)+
                     _ => {

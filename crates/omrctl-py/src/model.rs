@@ -167,8 +167,13 @@ impl PyRobotModel {
     }
 
     /// The input gain B(θ) = r⁻¹ M⁻¹ Hᵀ(θ) I_a (3, 3) of ξ̈ = B u + η.
-    fn input_gain<'py>(&self, py: Python<'py>, theta: f64) -> Bound<'py, PyArray2<f64>> {
-        mat_to_py(py, &self.m.input_gain(theta))
+    fn input_gain<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let theta = crate::convert::real(theta, "`theta`")?;
+        Ok(mat_to_py(py, &self.m.input_gain(theta)))
     }
 
     /// det B, the same for every θ.
