@@ -381,7 +381,9 @@ SNAPSHOT_SHAPES = {"theta_a_hat": (6, 3), "theta_b_hat": (45, 3), "s_hat": (3,),
     value=st.sampled_from([math.nan, math.inf, -math.inf, 1e300, TINY, -0.0, 0.25]),
     seed=st.integers(0, 2**32 - 1),
 )
-def test_restore_takes_exactly_the_finite_snapshots_within_the_limits(dtype: str, key: str, value: float, seed: int) -> None:
+def test_restore_takes_exactly_the_finite_snapshots_within_the_limits(
+    dtype: str, key: str, value: float, seed: int
+) -> None:
     p = omrctl.Params.paper(1)
     src = omrctl.Controller(p, dtype=dtype)
     for k in range(5):
