@@ -43,6 +43,8 @@ CORPUS: dict[str, tuple[str, str]] = {
     "huge_string.json": (json.dumps({"params": {"k_s": "x" * BIG}}), "k_s"),
     "huge_key.json": (json.dumps({"params": {"k" * BIG: 1.0}}), "params"),
     "huge_preset.toml": ('preset = "' + "p" * BIG + '"\n', "preset"),
+    "huge_case.toml": ("case = [" + ", ".join(["1"] * BIG) + "]\n", "case"),
+    "huge_seed.json": (json.dumps({"preset": "paper", "seed": [7] * BIG}), "seed"),
     "duplicate_key.json": ('{"params": {"k_s": 5.0, "k_s": 6.0}}', "k_s"),
     "duplicate_top.json": ('{"case": 1, "case": 2}', "case"),
     "duplicate_key.toml": ("[params]\nk_s = 5.0\nk_s = 6.0\n", "line 3"),
