@@ -55,24 +55,17 @@ impl PyRobotModel {
     #[pyo3(signature = (m, J, r, l, a, b))]
     #[allow(non_snake_case)]
     fn new(
-        m: f64,
-        J: f64,
-        r: f64,
-        l: f64,
+        m: &Bound<'_, PyAny>,
+        J: &Bound<'_, PyAny>,
+        r: &Bound<'_, PyAny>,
+        l: &Bound<'_, PyAny>,
         a: &Bound<'_, PyAny>,
         b: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let mut out = Self {
-            m: RobotModel {
-                m,
-                j: J,
-                r,
-                l,
-                ..RobotModel::paper()
-            },
-        };
-        out.set("a", a)?;
-        out.set("b", b)?;
+        let mut out = Self::paper();
+        for (name, v) in MODEL_FIELDS.iter().zip([m, J, r, l, a, b]) {
+            out.set(name, v)?;
+        }
         Self::checked(out.m)
     }
 
@@ -174,8 +167,13 @@ impl PyRobotModel {
     }
 
     /// The input gain B(θ) = r⁻¹ M⁻¹ Hᵀ(θ) I_a (3, 3) of ξ̈ = B u + η.
-    fn input_gain<'py>(&self, py: Python<'py>, theta: f64) -> Bound<'py, PyArray2<f64>> {
-        mat_to_py(py, &self.m.input_gain(theta))
+    fn input_gain<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let theta = crate::convert::real(theta, "`theta`")?;
+        Ok(mat_to_py(py, &self.m.input_gain(theta)))
     }
 
     /// det B, the same for every θ.
