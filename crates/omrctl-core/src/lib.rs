@@ -5,6 +5,7 @@ pub mod adapt;
 pub mod controller;
 pub mod crc;
 pub mod error;
+pub mod estimate;
 pub mod fls;
 pub mod funnel;
 pub mod kinematics;
@@ -17,6 +18,10 @@ pub mod scalar;
 pub use adapt::{Estimates, Realisation};
 pub use controller::{Controller, Input, Output, PaperController, State, TickClock};
 pub use error::{ParamError, StepError};
+pub use estimate::{
+    DefaultEstimator, EstimateError, Estimator, EstimatorInput, EstimatorOutput, EstimatorParams,
+    EstimatorState, PoseFix,
+};
 pub use fls::{FullGridFls, FuzzyBasis, Grid, MembershipSet, PerAxisFls};
 pub use model::RobotModel;
 pub use params::{

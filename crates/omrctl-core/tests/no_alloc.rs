@@ -76,3 +76,50 @@ fn full_grid_step_does_not_allocate() {
     });
     assert_eq!(info.count_total, 0, "{info:?}");
 }
+
+#[test]
+fn estimator_update_does_not_allocate() {
+    use omrctl_core::{DefaultEstimator, EstimatorInput, EstimatorParams, PoseFix, RobotModel};
+    let m = RobotModel::<f64>::paper();
+    let info = measure(|| {
+        let mut e = DefaultEstimator::new(EstimatorParams::default(), m).unwrap();
+        let mut ef = DefaultEstimator::<f32>::new(EstimatorParams::default(), m.cast()).unwrap();
+        for k in 0..3000u32 {
+            let fix = k.is_multiple_of(20).then_some(PoseFix {
+                xi: Vector3::new(0.0, 0.0, 0.0),
+                age: 0.02,
+            });
+            let i = EstimatorInput {
+                dt: 1e-3,
+                counts: [k, k.wrapping_mul(2), u32::MAX - k],
+                gyro_z: 0.01,
+                u: Some(Vector3::new(1.0, 0.0, -1.0)),
+                pose_fix: fix,
+            };
+            e.update(&i).unwrap();
+            ef.update(&EstimatorInput {
+                dt: 1e-3f32,
+                counts: i.counts,
+                gyro_z: 0.01,
+                u: None,
+                pose_fix: fix.map(|f| PoseFix {
+                    xi: f.xi.cast(),
+                    age: 0.02,
+                }),
+            })
+            .unwrap();
+            assert!(e
+                .update(&EstimatorInput {
+                    gyro_z: f64::NAN,
+                    ..i
+                })
+                .is_err());
+            if k == 1500 {
+                let s = e.snapshot();
+                e.reset();
+                e.restore(s).unwrap();
+            }
+        }
+    });
+    assert_eq!(info.count_total, 0, "{info:?}");
+}

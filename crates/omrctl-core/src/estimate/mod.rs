@@ -1,0 +1,752 @@
+//! State estimation from the robot's own sensors: three wrapping wheel-encoder counters,
+//! a z rate gyro, optionally the applied voltages (a model-based predictor from
+//! [`RobotModel`], eqs (9)–(12)) and optionally a delayed absolute pose fix.
+//!
+//! [`Estimator`] turns them into ξ̂ and ξ̂̇ in the form [`crate::Input`] takes, with a
+//! per-wheel slip score and flag, the gyro-bias estimate and whether a pose fix was
+//! accepted. Like the controller, validated [`EstimatorParams`] are kept apart from a
+//! `Copy` [`EstimatorState`] that snapshots and restores bitwise, with a checksum.
+//! The method and its equations (E1)–(E10) are in `docs/estimator.md`.
+
+mod filter;
+pub mod params;
+
+pub use params::EstimatorParams;
+
+use crate::error::ParamError;
+use crate::model::RobotModel;
+use crate::scalar::{c, Real};
+use core::fmt;
+use filter::{diag4, dot4, pack, ph, predict_cov, rotate, scalar_update, unpack, wrap_pi, Mat4};
+use nalgebra::{Matrix3, Vector3};
+
+/// The samples of past poses kept for delayed fusion by [`DefaultEstimator`]: 64, which
+/// covers fixes up to 64 ms old at 1 kHz (320 ms at 200 Hz).
+pub const DEFAULT_HORIZON: usize = 64;
+
+/// An absolute pose measurement and how long ago it was taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseFix<T> {
+    /// The measured pose `(x, y, θ)` (m, m, rad); θ on any branch.
+    pub xi: Vector3<T>,
+    /// Its age (s) at this update, `≥ 0`: the latency of the localisation.
+    pub age: T,
+}
+
+/// One sample of the robot's sensors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorInput<T> {
+    /// Interval since the previous accepted update (s); ignored on the first update.
+    pub dt: T,
+    /// The three free-running encoder counters (wrap modulo 2³²; an `i32` counter cast to
+    /// `u32` wraps the same way).
+    pub counts: [u32; 3],
+    /// The z rate gyro (rad/s), bias included.
+    pub gyro_z: T,
+    /// The wheel voltages applied over the last interval (V), for the model predictor.
+    pub u: Option<Vector3<T>>,
+    /// An absolute pose fix, if one arrived.
+    pub pose_fix: Option<PoseFix<T>>,
+}
+
+/// What one update estimated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorOutput<T> {
+    /// ξ̂ = (x, y, θ) (m, m, rad), θ unwrapped: the controller's `xi`.
+    pub xi: Vector3<T>,
+    /// ξ̂̇ (m/s, m/s, rad/s) in the world frame: the controller's `xi_dot`.
+    pub xi_dot: Vector3<T>,
+    /// ν̂ = Rᵀ(θ̂) ξ̂̇, the body-frame velocity the filter estimates.
+    pub nu: Vector3<T>,
+    /// The wheel rates the encoders measured over the interval (rad/s).
+    pub wheel_speeds: Vector3<T>,
+    /// Per-wheel slip score: the low-passed normalised innovation's magnitude (E7).
+    pub slip: Vector3<T>,
+    /// Per-wheel slip flag: the score above `slip_threshold`.
+    pub slipping: [bool; 3],
+    /// The gyro-bias estimate b̂ (rad/s).
+    pub gyro_bias: T,
+    /// Standard deviation of ξ̂ (m, m, rad) the filter carries.
+    pub xi_sigma: Vector3<T>,
+    /// `true` when a pose fix was given and fused.
+    pub fix_accepted: bool,
+    /// `true` when a pose fix was given and refused (outlier gate or older than the horizon).
+    pub fix_rejected: bool,
+    /// The squared Mahalanobis distance of the fix (0 without one, or when too old).
+    pub fix_distance: T,
+    /// Interval of this update (0 on the first).
+    pub dt: T,
+}
+
+/// The table of every [`EstimatorOutput`] field (`name: kind = "doc"`, kinds `vec3`,
+/// `scalar`, `flag`, `flag3`): the bindings are generated from it.
+#[macro_export]
+macro_rules! for_each_estimator_output {
+    ($cb:ident) => {
+        $cb! {
+            xi: vec3 = "ξ̂ = (x, y, θ) (m, m, rad), θ unwrapped: the controller's xi.",
+            xi_dot: vec3 = "ξ̂̇ (m/s, m/s, rad/s), world frame: the controller's xi_dot.",
+            nu: vec3 = "ν̂ = Rᵀ(θ̂) ξ̂̇, the body-frame velocity (E2).",
+            wheel_speeds: vec3 = "Wheel rates the encoders measured over the interval (rad/s).",
+            slip: vec3 = "Per-wheel slip score, the low-passed normalised innovation (E7).",
+            slipping: flag3 = "Per-wheel slip flag: score above slip_threshold (E7).",
+            gyro_bias: scalar = "The gyro-bias estimate (rad/s).",
+            xi_sigma: vec3 = "Standard deviation of ξ̂ (m, m, rad).",
+            fix_accepted: flag = "True when a pose fix was given and fused (E9).",
+            fix_rejected: flag = "True when a pose fix was given and refused (gate or older than the horizon).",
+            fix_distance: scalar = "Squared Mahalanobis distance of the fix (0 without one).",
+            dt: scalar = "Interval of this update (0 on the first).",
+        }
+    };
+}
+
+macro_rules! output_is_complete {
+    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
+        #[allow(dead_code)]
+        fn _every_output_is_in_the_table<T>(o: EstimatorOutput<T>) {
+            let EstimatorOutput { $($field: _),* } = o;
+        }
+    };
+}
+for_each_estimator_output!(output_is_complete);
+
+/// A rejected [`Estimator::update`]: the state is exactly what it was.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EstimateError {
+    /// An input is NaN or infinite (`field` names it, e.g. `"gyro_z"`, `"u[1]"`).
+    NonFinite {
+        /// The input field.
+        field: &'static str,
+    },
+    /// An input is finite but outside its range.
+    OutOfRange {
+        /// The input field.
+        field: &'static str,
+        /// What its range is.
+        reason: &'static str,
+    },
+    /// `dt` is zero or negative (time must increase).
+    IntervalNotPositive,
+    /// `dt` exceeds `dt_max`.
+    IntervalTooLong,
+    /// A computed quantity overflowed (`field` names it); nothing was committed.
+    Overflow {
+        /// The first non-finite result.
+        field: &'static str,
+    },
+}
+
+impl fmt::Display for EstimateError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite { field } => {
+                write!(f, "input `{field}` is not finite; state unchanged")
+            }
+            Self::OutOfRange { field, reason } => {
+                write!(f, "input `{field}` {reason}; state unchanged")
+            }
+            Self::IntervalNotPositive => write!(
+                f,
+                "input `dt` must be > 0 (time must increase); state unchanged"
+            ),
+            Self::IntervalTooLong => write!(f, "input `dt` exceeds `dt_max`; state unchanged"),
+            Self::Overflow { field } => write!(
+                f,
+                "inputs are finite but too large: computed `{field}` overflowed; state unchanged"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for EstimateError {}
+
+/// One past sample kept for delayed fusion: `[dt, x, y, θ, P (6 numbers, see E8)]`,
+/// `dt` being the interval that ended at it.
+pub type HistoryEntry<T> = [T; 10];
+
+/// The estimator's runtime state: a plain `Copy` value (read, stored, restored bitwise).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorState<T, const N: usize> {
+    /// The filter state `x = (ν_x, ν_y, ω, b)`: body velocity and gyro bias (E1).
+    pub x: [T; 4],
+    /// Its covariance `P` (4×4, row-major).
+    pub p: Mat4<T>,
+    /// The pose ξ̂ (m, m, rad).
+    pub pose: Vector3<T>,
+    /// Its covariance (3×3).
+    pub p_pose: Matrix3<T>,
+    /// The signed low-passed normalised wheel innovations (E7).
+    pub score: Vector3<T>,
+    /// The slip flags of the last update.
+    pub slipping: [bool; 3],
+    /// The encoder counters of the last accepted update.
+    pub counts_prev: [u32; 3],
+    /// Accepted updates since construction or reset.
+    pub steps: u64,
+    /// Past samples for delayed fusion, a ring; `head` is the newest.
+    pub history: [HistoryEntry<T>; N],
+    /// Index of the newest history entry.
+    pub head: u32,
+    /// Valid history entries (≤ N).
+    pub len: u32,
+}
+
+impl<T: Real, const N: usize> EstimatorState<T, N> {
+    fn initial(p: &EstimatorParams<T>) -> Self {
+        let s = p.velocity_sigma_0;
+        let sp = p.pose_sigma_0;
+        Self {
+            x: [T::zero(); 4],
+            p: diag4([s[0], s[1], s[2], p.gyro_bias_sigma_0]),
+            pose: p.pose_0,
+            p_pose: Matrix3::from_diagonal(&sp.component_mul(&sp)),
+            score: Vector3::zeros(),
+            slipping: [false; 3],
+            counts_prev: [0; 3],
+            steps: 0,
+            history: [[T::zero(); 10]; N],
+            head: 0,
+            len: 0,
+        }
+    }
+
+    /// CRC-32 of every value (the little-endian bits of its exact `f64` value: x, P
+    /// row-major, pose, its covariance column-major, score, the history in storage order),
+    /// then the flags, counters, `steps`, `head` and `len`. The same state gives the same
+    /// checksum in f32 and f64 and on every target.
+    pub fn checksum(&self) -> u32 {
+        let mut crc = crate::crc::Crc32::new();
+        let mut add = |s: &[T]| {
+            for x in s {
+                let v: f64 = x.to_subset().unwrap_or(f64::NAN);
+                crc.update(&v.to_bits().to_le_bytes());
+            }
+        };
+        add(&self.x);
+        for row in &self.p {
+            add(row);
+        }
+        add(self.pose.as_slice());
+        add(self.p_pose.as_slice());
+        add(self.score.as_slice());
+        for e in &self.history {
+            add(e);
+        }
+        for f in self.slipping {
+            crc.update(&[f as u8]);
+        }
+        for k in self.counts_prev {
+            crc.update(&k.to_le_bytes());
+        }
+        crc.update(&self.steps.to_le_bytes());
+        crc.update(&self.head.to_le_bytes());
+        crc.update(&self.len.to_le_bytes());
+        crc.finish()
+    }
+
+    fn check(&self) -> Result<(), ParamError> {
+        let fin = |s: &[T]| s.iter().all(|v| v.is_finite());
+        if !(fin(&self.x)
+            && self.p.iter().all(|r| fin(r))
+            && fin(self.pose.as_slice())
+            && fin(self.p_pose.as_slice())
+            && fin(self.score.as_slice())
+            && self.history.iter().all(|e| fin(e)))
+        {
+            return Err(ParamError::new("state", "must be finite"));
+        }
+        if (0..4).any(|i| self.p[i][i] < T::zero())
+            || (0..3).any(|i| self.p_pose[(i, i)] < T::zero())
+        {
+            return Err(ParamError::new("state.p", "variances must be >= 0"));
+        }
+        if self.head as usize >= N.max(1) || self.len as usize > N {
+            return Err(ParamError::new("state.head", "must index the history"));
+        }
+        if self.history.iter().any(|e| e[0] < T::zero()) {
+            return Err(ParamError::new("state.history", "intervals must be >= 0"));
+        }
+        Ok(())
+    }
+}
+
+/// Constants derived once from the parameters and the model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Derived<T> {
+    /// `G = M⁻¹ r⁻¹ H₀ᵀ I_a`, the body-frame input gain of (E2).
+    g: Matrix3<T>,
+    /// `D = M⁻¹ r⁻² H₀ᵀ I_b H₀`, the body-frame damping of (E2).
+    d: Matrix3<T>,
+    /// The wheel measurement rows `h_i = r⁻¹ (H₀)_i` of (E6), with 0 for the bias.
+    h: [[T; 4]; 3],
+    /// One count in radians, `2π / N`.
+    quantum: T,
+}
+
+impl<T: Real> Derived<T> {
+    fn of(p: &EstimatorParams<T>, m: &RobotModel<T>) -> Self {
+        let h0 = crate::kinematics::h_matrix(T::zero(), m.l);
+        let minv = Matrix3::from_diagonal(&m.inv_mass());
+        let g = minv * h0.transpose() * Matrix3::from_diagonal(&m.a) / m.r;
+        let d = minv * h0.transpose() * Matrix3::from_diagonal(&m.b) * h0 / (m.r * m.r);
+        let mut h = [[T::zero(); 4]; 3];
+        for (i, row) in h.iter_mut().enumerate() {
+            for j in 0..3 {
+                row[j] = h0[(i, j)] / m.r;
+            }
+        }
+        Self {
+            g,
+            d,
+            h,
+            quantum: T::two_pi() / p.counts_per_rev,
+        }
+    }
+}
+
+/// The estimator with a history of `N` samples for delayed pose fixes.
+#[derive(Clone, Debug)]
+pub struct Estimator<T, const N: usize> {
+    params: EstimatorParams<T>,
+    model: RobotModel<T>,
+    derived: Derived<T>,
+    state: EstimatorState<T, N>,
+}
+
+/// The estimator with [`DEFAULT_HORIZON`] samples of history.
+pub type DefaultEstimator<T> = Estimator<T, DEFAULT_HORIZON>;
+
+const COUNTS: [&str; 3] = ["counts[0]", "counts[1]", "counts[2]"];
+const U: [&str; 3] = ["u[0]", "u[1]", "u[2]"];
+const FIX: [&str; 3] = ["pose_fix.xi[0]", "pose_fix.xi[1]", "pose_fix.xi[2]"];
+
+/// The largest pose-fix coordinate accepted (m or rad): beyond, a finite fix could
+/// overflow f32 arithmetic; far outside any workspace.
+const FIX_LIMIT: f64 = 1e6;
+
+/// What fusing a fix did.
+struct FixResult<T> {
+    accepted: bool,
+    rejected: bool,
+    distance: T,
+}
+
+impl<T: Real, const N: usize> Estimator<T, N> {
+    /// An estimator with validated parameters and model, in its initial state.
+    pub fn new(params: EstimatorParams<T>, model: RobotModel<T>) -> Result<Self, ParamError> {
+        params.validate()?;
+        model.validate()?;
+        if N == 0 || N > u32::MAX as usize {
+            return Err(ParamError::new(
+                "N",
+                "the history must hold 1 to 2^32 - 1 samples",
+            ));
+        }
+        Ok(Self {
+            derived: Derived::of(&params, &model),
+            state: EstimatorState::initial(&params),
+            params,
+            model,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &EstimatorParams<T> {
+        &self.params
+    }
+
+    /// The robot model of the predictor.
+    pub fn model(&self) -> &RobotModel<T> {
+        &self.model
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &EstimatorState<T, N> {
+        &self.state
+    }
+
+    /// A copy of the current state.
+    pub fn snapshot(&self) -> EstimatorState<T, N> {
+        self.state
+    }
+
+    /// Replaces the state by `state`; rejects a non-finite one, negative variances or a
+    /// history index out of range, leaving the current state in place.
+    pub fn restore(&mut self, state: EstimatorState<T, N>) -> Result<(), ParamError> {
+        state.check()?;
+        self.state = state;
+        Ok(())
+    }
+
+    /// Back to the initial state.
+    pub fn reset(&mut self) {
+        self.state = EstimatorState::initial(&self.params);
+    }
+
+    fn check_input(&self, inp: &EstimatorInput<T>, first: bool) -> Result<(), EstimateError> {
+        if !inp.gyro_z.is_finite() {
+            return Err(EstimateError::NonFinite { field: "gyro_z" });
+        }
+        if let Some(u) = inp.u {
+            for (i, f) in U.iter().enumerate() {
+                if !u[i].is_finite() {
+                    return Err(EstimateError::NonFinite { field: f });
+                }
+            }
+        }
+        if let Some(fix) = inp.pose_fix {
+            for (i, f) in FIX.iter().enumerate() {
+                if !fix.xi[i].is_finite() {
+                    return Err(EstimateError::NonFinite { field: f });
+                }
+                if fix.xi[i].abs() > c(FIX_LIMIT) {
+                    return Err(EstimateError::OutOfRange {
+                        field: f,
+                        reason: "must be at most 1e6 in magnitude",
+                    });
+                }
+            }
+            if !fix.age.is_finite() {
+                return Err(EstimateError::NonFinite {
+                    field: "pose_fix.age",
+                });
+            }
+            if fix.age < T::zero() {
+                return Err(EstimateError::OutOfRange {
+                    field: "pose_fix.age",
+                    reason: "must be >= 0",
+                });
+            }
+        }
+        if first {
+            return Ok(());
+        }
+        if !inp.dt.is_finite() {
+            return Err(EstimateError::NonFinite { field: "dt" });
+        }
+        if inp.dt <= T::zero() {
+            return Err(EstimateError::IntervalNotPositive);
+        }
+        if inp.dt > self.params.dt_max {
+            return Err(EstimateError::IntervalTooLong);
+        }
+        Ok(())
+    }
+
+    /// One update. On error nothing changes: the state is exactly what it was.
+    pub fn update(&mut self, inp: &EstimatorInput<T>) -> Result<EstimatorOutput<T>, EstimateError> {
+        let first = self.state.steps == 0;
+        self.check_input(inp, first)?;
+        let dt = if first { T::zero() } else { inp.dt };
+        // Encoder increments, wrap-safe (E6).
+        let mut z = Vector3::zeros();
+        if !first {
+            for (i, f) in COUNTS.iter().enumerate() {
+                let d = inp.counts[i].wrapping_sub(self.state.counts_prev[i]) as i32;
+                let rate = c::<T>(f64::from(d)) * self.derived.quantum / dt;
+                if rate.abs() > self.params.omega_max || !rate.is_finite() {
+                    return Err(EstimateError::OutOfRange {
+                        field: f,
+                        reason: "implies a wheel faster than omega_max since the previous update",
+                    });
+                }
+                z[i] = rate;
+            }
+        }
+        let mut s = self.state;
+        if !first {
+            self.propagate(&mut s, inp, &z, dt);
+        }
+        let fin = |v: &[T]| v.iter().all(|x| x.is_finite());
+        if !(fin(&s.x) && s.p.iter().all(|r| fin(r))) {
+            return Err(EstimateError::Overflow { field: "nu" });
+        }
+        if !(fin(s.pose.as_slice()) && fin(s.p_pose.as_slice()) && fin(s.score.as_slice())) {
+            return Err(EstimateError::Overflow { field: "xi" });
+        }
+        // Commit: the small state, then this sample into the history.
+        s.counts_prev = inp.counts;
+        s.steps = s.steps.wrapping_add(1).max(1);
+        let head = if s.len == 0 {
+            0
+        } else {
+            (s.head as usize + 1) % N
+        };
+        let mut entry = [T::zero(); 10];
+        entry[0] = dt;
+        entry[1..4].copy_from_slice(s.pose.as_slice());
+        entry[4..10].copy_from_slice(&pack(&s.p_pose));
+        if let Some(slot) = s.history.get_mut(head) {
+            *slot = entry;
+        }
+        s.head = head as u32;
+        s.len = (s.len + 1).min(N as u32);
+        self.state.x = s.x;
+        self.state.p = s.p;
+        self.state.pose = s.pose;
+        self.state.p_pose = s.p_pose;
+        self.state.score = s.score;
+        self.state.slipping = s.slipping;
+        self.state.counts_prev = s.counts_prev;
+        self.state.steps = s.steps;
+        if let Some(slot) = self.state.history.get_mut(head) {
+            *slot = entry;
+        }
+        self.state.head = s.head;
+        self.state.len = s.len;
+        let fix = match inp.pose_fix {
+            Some(f) => self.fuse_fix(&f),
+            None => FixResult {
+                accepted: false,
+                rejected: false,
+                distance: T::zero(),
+            },
+        };
+        Ok(self.output(&z, dt, &fix))
+    }
+
+    /// (E2)–(E8): predict, the gyro and wheel updates, the slip scores, the pose.
+    fn propagate(
+        &self,
+        s: &mut EstimatorState<T, N>,
+        inp: &EstimatorInput<T>,
+        z: &Vector3<T>,
+        dt: T,
+    ) {
+        let p = &self.params;
+        let dv = &self.derived;
+        let nu = Vector3::new(s.x[0], s.x[1], s.x[2]);
+        let w = s.x[2];
+        let model_u = if p.model_predictor { inp.u } else { None };
+        // (E2)/(E3): the body-frame acceleration and its Jacobian.
+        let mut acc = Vector3::new(w * nu[1], -w * nu[0], T::zero());
+        let mut a = Matrix3::new(
+            T::zero(),
+            w,
+            nu[1], //
+            -w,
+            T::zero(),
+            -nu[0], //
+            T::zero(),
+            T::zero(),
+            T::zero(),
+        );
+        let (sa, sal) = if let Some(u) = model_u {
+            acc += dv.g * u - dv.d * nu;
+            a -= dv.d;
+            (p.accel_noise, p.yaw_accel_noise)
+        } else {
+            (p.free_accel_noise, p.free_yaw_accel_noise)
+        };
+        let f3 = Matrix3::identity() + a * dt;
+        let q = [
+            sa * sa * dt,
+            sa * sa * dt,
+            sal * sal * dt,
+            p.gyro_bias_walk * p.gyro_bias_walk * dt,
+        ];
+        for i in 0..3 {
+            s.x[i] += acc[i] * dt;
+        }
+        s.p = predict_cov(&s.p, &f3, q);
+        // (E5): the gyro, ω + b.
+        if p.use_gyro {
+            let hg = [T::zero(), T::zero(), T::one(), T::one()];
+            let y = inp.gyro_z - dot4(&hg, &s.x);
+            scalar_update(&mut s.x, &mut s.p, &hg, y, p.gyro_noise * p.gyro_noise);
+        }
+        // (E6)–(E7): the wheels, scored against the same prior, then fused one by one.
+        let qr = dv.quantum / dt;
+        let r_w = qr * qr / c(6.0) + p.wheel_rate_noise * p.wheel_rate_noise;
+        let k = dt / (p.slip_tau + dt);
+        let mut use_wheel = [true; 3];
+        for i in 0..3 {
+            let (_, hph) = ph(&s.p, &dv.h[i]);
+            let nis = (z[i] - dot4(&dv.h[i], &s.x)) / (hph + r_w).sqrt();
+            let prev = s.score[i];
+            s.score[i] = prev + k * (nis - prev);
+            s.slipping[i] = s.score[i].abs() > p.slip_threshold;
+            use_wheel[i] = !p.slip_detector || (!s.slipping[i] && nis.abs() <= p.wheel_gate);
+        }
+        for i in 0..3 {
+            if use_wheel[i] {
+                let y = z[i] - dot4(&dv.h[i], &s.x);
+                scalar_update(&mut s.x, &mut s.p, &dv.h[i], y, r_w);
+            }
+        }
+        // (E8): the pose, by the midpoint rule.
+        let half = c::<T>(0.5);
+        let w = s.x[2];
+        let th_mid = s.pose[2] + half * dt * w;
+        let (vx, vy) = rotate(th_mid, s.x[0], s.x[1]);
+        s.pose[0] += dt * vx;
+        s.pose[1] += dt * vy;
+        s.pose[2] += dt * w;
+        let fp = Matrix3::new(
+            T::one(),
+            T::zero(),
+            -dt * vy, //
+            T::zero(),
+            T::one(),
+            dt * vx, //
+            T::zero(),
+            T::zero(),
+            T::one(),
+        );
+        let pw = p.pose_walk;
+        let vxy = half * (s.p[0][0] + s.p[1][1]) * dt * dt;
+        let qp = Vector3::new(
+            pw[0] * pw[0] * dt + vxy,
+            pw[1] * pw[1] * dt + vxy,
+            pw[2] * pw[2] * dt + s.p[2][2] * dt * dt,
+        );
+        s.p_pose = fp * s.p_pose * fp.transpose() + Matrix3::from_diagonal(&qp);
+    }
+
+    /// (E9)–(E10): fuse `fix` at the stored sample nearest its time, then carry the
+    /// correction to every later sample and to now.
+    fn fuse_fix(&mut self, fix: &PoseFix<T>) -> FixResult<T> {
+        let rejected = FixResult {
+            accepted: false,
+            rejected: true,
+            distance: T::zero(),
+        };
+        let st = &self.state;
+        let age = if self.params.latency_compensation {
+            fix.age
+        } else {
+            T::zero()
+        };
+        // Walk back from the newest entry: entry k (k back) is Σ_{j<k} dt_j old.
+        let len = st.len as usize;
+        let head = st.head as usize;
+        let idx = move |k: usize| (head + N - k) % N;
+        let mut k = 0usize;
+        let mut age_k = T::zero();
+        while k + 1 < len {
+            let Some(e) = st.history.get(idx(k)) else {
+                return rejected;
+            };
+            let older = age_k + e[0];
+            if (older - age).abs() < (age_k - age).abs() {
+                k += 1;
+                age_k = older;
+            } else {
+                break;
+            }
+        }
+        if (age_k - age).abs() > self.params.dt_max {
+            return rejected;
+        }
+        let Some(then) = st.history.get(idx(k)).copied() else {
+            return rejected;
+        };
+        let pose_then = Vector3::new(then[1], then[2], then[3]);
+        let p_then = unpack(&[then[4], then[5], then[6], then[7], then[8], then[9]]);
+        let mut y = fix.xi - pose_then;
+        y[2] = wrap_pi(y[2]);
+        let sf = self.params.fix_noise;
+        let s_mat = p_then + Matrix3::from_diagonal(&sf.component_mul(&sf));
+        let Some(s_inv) = s_mat.try_inverse() else {
+            return rejected;
+        };
+        let d2 = (y.transpose() * s_inv * y)[(0, 0)];
+        if !d2.is_finite() {
+            return rejected;
+        }
+        if d2 > self.params.fix_gate {
+            return FixResult {
+                accepted: false,
+                rejected: true,
+                distance: d2,
+            };
+        }
+        let gain = p_then * s_inv;
+        let delta = gain * y;
+        let dp = gain * p_then;
+        let dp = (dp + dp.transpose()) * c::<T>(0.5);
+        if !(delta.iter().all(|v| v.is_finite()) && dp.iter().all(|v| v.is_finite())) {
+            return rejected;
+        }
+        let (px, py) = (pose_then[0], pose_then[1]);
+        let correct = |pose: &mut Vector3<T>, cov: &mut Matrix3<T>| {
+            let (rx, ry) = rotate(delta[2], pose[0] - px, pose[1] - py);
+            pose[0] = px + delta[0] + rx;
+            pose[1] = py + delta[1] + ry;
+            pose[2] += delta[2];
+            *cov = condition(&(*cov - dp), cov);
+        };
+        for j in 0..=k {
+            let i = idx(j);
+            if let Some(e) = self.state.history.get_mut(i) {
+                let mut pose = Vector3::new(e[1], e[2], e[3]);
+                let mut cov = unpack(&[e[4], e[5], e[6], e[7], e[8], e[9]]);
+                correct(&mut pose, &mut cov);
+                e[1..4].copy_from_slice(pose.as_slice());
+                e[4..10].copy_from_slice(&pack(&cov));
+            }
+        }
+        let mut pose = self.state.pose;
+        let mut cov = self.state.p_pose;
+        correct(&mut pose, &mut cov);
+        self.state.pose = pose;
+        self.state.p_pose = cov;
+        FixResult {
+            accepted: true,
+            rejected: false,
+            distance: d2,
+        }
+    }
+
+    fn output(&self, z: &Vector3<T>, dt: T, fix: &FixResult<T>) -> EstimatorOutput<T> {
+        let s = &self.state;
+        let (vx, vy) = rotate(s.pose[2], s.x[0], s.x[1]);
+        let sd = |v: T| if v > T::zero() { v.sqrt() } else { T::zero() };
+        EstimatorOutput {
+            xi: s.pose,
+            xi_dot: Vector3::new(vx, vy, s.x[2]),
+            nu: Vector3::new(s.x[0], s.x[1], s.x[2]),
+            wheel_speeds: *z,
+            slip: s.score.map(|v| v.abs()),
+            slipping: s.slipping,
+            gyro_bias: s.x[3],
+            xi_sigma: Vector3::new(
+                sd(s.p_pose[(0, 0)]),
+                sd(s.p_pose[(1, 1)]),
+                sd(s.p_pose[(2, 2)]),
+            ),
+            fix_accepted: fix.accepted,
+            fix_rejected: fix.rejected,
+            fix_distance: fix.distance,
+            dt,
+        }
+    }
+}
+
+/// `p` with each variance kept at least 1 % of `prior`'s and each correlation below 0.999
+/// in magnitude: the subtraction of (E10) is exact at the fix's sample only, so at later
+/// samples it is kept a covariance this way.
+fn condition<T: Real>(p: &Matrix3<T>, prior: &Matrix3<T>) -> Matrix3<T> {
+    let mut out = *p;
+    let floor = c::<T>(0.01);
+    for i in 0..3 {
+        let lo = prior[(i, i)] * floor;
+        if out[(i, i)] < lo || !out[(i, i)].is_finite() {
+            out[(i, i)] = lo;
+        }
+    }
+    let lim = c::<T>(0.999);
+    for i in 0..3 {
+        for j in 0..3 {
+            if i != j {
+                let m = (out[(i, i)] * out[(j, j)]).sqrt() * lim;
+                if out[(i, j)] > m {
+                    out[(i, j)] = m;
+                } else if out[(i, j)] < -m {
+                    out[(i, j)] = -m;
+                }
+            }
+        }
+    }
+    out
+}
