@@ -18,6 +18,13 @@ first call, after :meth:`reset`, or when t goes backwards.
   heading from the gyro, position integrated (dead reckoning) or taken from the truth.
 * :class:`Delayed` -- any sensor, a fixed number of samples late.
 
+Raw signals, for an on-board estimator (:class:`omrctl.estimation.EstimatedState`):
+
+* :class:`EncoderCounts` -- the three wrapping encoder counters, from the actual wheel
+  angles (a spinning or stalled wheel shows).
+* :class:`RateGyro` -- the z rate with white noise, a bias and a scale error.
+* :class:`PoseFixes` -- absolute pose fixes at a rate, with latency, noise and dropouts.
+
 They compose: ``Delayed(1, EncoderOdometry(gyro=Gyro(bias=0.002)))``.
 """
 
@@ -35,9 +42,12 @@ from .plant import DelayLine, PlantParams, Vec3, velocity_from_wheel_speeds
 
 __all__ = [
     "Delayed",
+    "EncoderCounts",
     "EncoderOdometry",
     "Gyro",
     "Measurement",
+    "PoseFixes",
+    "RateGyro",
     "Sensor",
     "TrueState",
     "WheelEncoders",
@@ -323,6 +333,107 @@ class Delayed(_Measures):
         self._t = float(t)
         xi_m, xd_m = self.inner(t, plant)
         return self._line.push((np.array(xi_m, dtype=np.float64), np.array(xd_m, dtype=np.float64)))
+
+
+class EncoderCounts:
+    """Three wrapping incremental counters of row ``row``: ``floor(angle / q) mod 2^32``,
+    ``q = 2 pi / counts_per_rev``, from the plant's ``wheel_angles()`` (MuJoCo: the wheel
+    joints; else ``wheel_speeds()`` integrated as :class:`WheelEncoders` does).  ``offset`` starts the
+    counters anywhere in their range (a counter near its wrap tests the wrap handling)."""
+
+    def __init__(self, counts_per_rev: int = 2048, offset: int = 0, row: int = 0) -> None:
+        if isinstance(counts_per_rev, bool) or int(counts_per_rev) != counts_per_rev or counts_per_rev < 1:
+            raise ValueError(f"counts_per_rev must be a positive integer, got {counts_per_rev!r}")
+        self.counts_per_rev = int(counts_per_rev)
+        self.quantum = 2.0 * math.pi / self.counts_per_rev
+        self.offset = int(offset)
+        self.row = int(row)
+        self._angles = WheelEncoders(self.counts_per_rev)
+
+    def reset(self) -> None:
+        """Start the angle integration afresh."""
+        self._angles.reset()
+
+    def read(self, t: float, plant: Any) -> tuple[int, int, int]:
+        """The counters at time t."""
+        enc = self._angles
+        a = enc._true_angle(enc._tick(t), plant)[self.row]
+        c = [(int(math.floor(float(x) / self.quantum)) + self.offset) % (1 << 32) for x in a]
+        return c[0], c[1], c[2]
+
+
+class RateGyro:
+    """A z rate gyro on row ``row``: ``(1 + scale) theta_dot + bias + sigma n``, n standard
+    normal and independent per sample.
+
+    Args:
+        sigma: standard deviation of one sample [rad/s].
+        bias: constant bias [rad/s].
+        scale: scale-factor error [-].
+        seed: random seed or generator.
+    """
+
+    def __init__(
+        self,
+        sigma: float = 0.005,
+        bias: float = 0.01,
+        scale: float = 0.0,
+        seed: int | np.random.Generator | None = None,
+        row: int = 0,
+    ) -> None:
+        self.sigma = _nonnegative("sigma", sigma)
+        if not (math.isfinite(bias) and math.isfinite(scale)):
+            raise ValueError(f"bias and scale must be finite, got {bias!r}, {scale!r}")
+        self.bias = float(bias)
+        self.scale = float(scale)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.row = int(row)
+
+    def read(self, plant: Any) -> float:
+        """One reading now."""
+        rate = float(_rows(plant.xi_dot)[self.row, 2])
+        return (1.0 + self.scale) * rate + self.bias + self.sigma * float(self._rng.standard_normal())
+
+
+class PoseFixes:
+    """Absolute pose fixes of row ``row`` (a camera, lidar or motion capture): every
+    ``1 / rate_hz`` seconds one fix of the pose ``latency`` seconds earlier (the sample
+    nearest that instant), with white noise ``sigma = (x, y, theta)`` and each fix lost
+    with probability ``dropout``.  :meth:`read` gives ``((x, y, theta), age)`` or None."""
+
+    def __init__(
+        self,
+        rate_hz: float = 50.0,
+        latency: float = 0.02,
+        sigma: tuple[float, float, float] = (0.002, 0.002, 0.002),
+        dropout: float = 0.0,
+        seed: int | np.random.Generator | None = None,
+        row: int = 0,
+    ) -> None:
+        self.period = 1.0 / _positive("rate_hz", rate_hz)
+        self.latency = _nonnegative("latency", latency)
+        self.sigma = np.array([_nonnegative("sigma", s) for s in sigma])
+        if not 0.0 <= dropout <= 1.0:
+            raise ValueError(f"dropout must lie in [0, 1], got {dropout!r}")
+        self.dropout = float(dropout)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.row = int(row)
+        self._past: deque[tuple[float, FloatArray]] = deque()
+        self._next = 0.0
+
+    def read(self, t: float, plant: Any) -> tuple[FloatArray, float] | None:
+        """The fix that arrives at t, if any."""
+        t = float(t)
+        self._past.append((t, _rows(plant.xi)[self.row].copy()))
+        while len(self._past) > 1 and self._past[1][0] <= t - self.latency:
+            self._past.popleft()
+        if t + 1e-12 < self._next:
+            return None
+        self._next = max(self._next + self.period, t)
+        if self._rng.random() < self.dropout:
+            return None
+        t_m, xi = self._past[0]
+        return xi + self.sigma * self._rng.standard_normal(3), t - t_m
 
 
 def as_noise_model(sensor: Sensor, plant: Any, row: int = 0) -> Callable[[Vec3, Vec3], tuple[Vec3, Vec3]]:

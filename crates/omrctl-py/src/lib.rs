@@ -16,6 +16,7 @@ pub mod bank;
 pub mod controller;
 pub mod convert;
 pub mod errors;
+pub mod estimator;
 pub mod kinds;
 pub mod model;
 pub mod params;
@@ -36,6 +37,10 @@ mod _omrctl {
     use crate::controller::{PyController, PyOutput};
     #[pymodule_export]
     use crate::errors::{ParamError, StepError};
+    #[pymodule_export]
+    use crate::estimator::{
+        EstimatorError, PyEstimator, PyEstimatorOutput, PyEstimatorParams, PyEstimatorSnapshot,
+    };
     #[pymodule_export]
     use crate::model::PyRobotModel;
     #[pymodule_export]

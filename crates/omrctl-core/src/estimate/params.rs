@@ -48,7 +48,7 @@ pub struct EstimatorParams<T> {
     pub pose_0: Vector3<T>,
     /// σ_ξ,0 (m, m, rad): prior standard deviation of the pose (E1). Default 0.01.
     pub pose_sigma_0: Vector3<T>,
-    /// q_ξ (m/√s, m/√s, rad/√s): random walk of the dead-reckoned pose (E8). Default (0.002, 0.002, 0.001).
+    /// q_ξ (m/√s, m/√s, rad/√s): random walk of the dead-reckoned pose (E8). Default (0.02, 0.02, 0.01).
     pub pose_walk: Vector3<T>,
     /// σ_fix (m, m, rad): standard deviation of a pose fix (E9). Default 0.002.
     pub fix_noise: Vector3<T>,
@@ -131,7 +131,7 @@ impl<T: Real> Default for EstimatorParams<T> {
             velocity_sigma_0: Vector3::repeat(c(0.05)),
             pose_0: Vector3::zeros(),
             pose_sigma_0: Vector3::repeat(c(0.01)),
-            pose_walk: Vector3::new(c(0.002), c(0.002), c(0.001)),
+            pose_walk: Vector3::new(c(0.02), c(0.02), c(0.01)),
             fix_noise: Vector3::repeat(c(0.002)),
             fix_gate: c(16.27),
             wheel_gate: c(4.0),

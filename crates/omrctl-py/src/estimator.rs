@@ -1,0 +1,437 @@
+//! `EstimatorParams`, `Estimator`, `EstimatorOutput` and `EstimatorSnapshot`: the core's
+//! `estimate` module. The parameter fields and the output getters are generated from the
+//! core's tables `for_each_estimator_param!` and `for_each_estimator_output!` through the
+//! same `kinds` modules as the controller's. Runs in `f64`.
+
+use crate::convert::{real_named, vec_from_py, vec_to_py};
+use crate::errors::param_error;
+use crate::kinds;
+use crate::model::PyRobotModel;
+use nalgebra::Vector3;
+use numpy::PyArray1;
+use omrctl_core::estimate::DEFAULT_HORIZON;
+use omrctl_core::{
+    DefaultEstimator, EstimateError, EstimatorInput, EstimatorOutput, EstimatorParams,
+    EstimatorState, PoseFix, RobotModel,
+};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+create_exception!(
+    omrctl,
+    EstimatorError,
+    PyValueError,
+    "A rejected `Estimator.update()`: a non-finite or out-of-range input, or a time that \
+     did not increase. The message names the field; the estimator's state is exactly what \
+     it was before the call."
+);
+
+#[cold]
+fn estimate_error(e: EstimateError) -> PyErr {
+    let msg = match e {
+        EstimateError::IntervalNotPositive => {
+            "input `t` must increase strictly from one update to the next; state unchanged"
+                .to_string()
+        }
+        EstimateError::IntervalTooLong => {
+            "input `t` is more than `dt_max` after the previous update; state unchanged".to_string()
+        }
+        e => e.to_string(),
+    };
+    EstimatorError::new_err(msg)
+}
+
+/// Estimator parameters (immutable; derive variants with `replace`). Defaults in
+/// docs/estimator.md §5.
+#[pyclass(frozen, module = "omrctl", name = "EstimatorParams")]
+#[derive(Clone, Debug)]
+pub struct PyEstimatorParams {
+    /// The master copy.
+    pub p: EstimatorParams<f64>,
+}
+
+fn unknown_field(name: &str) -> PyErr {
+    PyTypeError::new_err(format!(
+        "EstimatorParams has no field `{name}` (fields: {})",
+        FIELDS.join(", ")
+    ))
+}
+
+macro_rules! py_estimator_params {
+    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
+        /// Every field, in the order of the core's table.
+        pub const FIELDS: &[&str] = &[$(stringify!($field),)*];
+        /// `(field, kind, doc)` of every field.
+        pub const FIELD_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc),)*];
+
+        impl PyEstimatorParams {
+            fn get<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+                match name {
+                    $(stringify!($field) => kinds::$kind::get(py, &self.p.$field),)*
+                    _ => Err(unknown_field(name)),
+                }
+            }
+            fn set(&mut self, name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let what = format!("EstimatorParams field `{name}`");
+                match name {
+                    $(stringify!($field) => kinds::$kind::set(&mut self.p.$field, v, &what),)*
+                    _ => Err(unknown_field(name)),
+                }
+            }
+            fn repr_fields(&self) -> Vec<String> {
+                vec![$(format!("{}={}", stringify!($field), kinds::$kind::repr(&self.p.$field)),)*]
+            }
+        }
+
+        #[pymethods]
+        impl PyEstimatorParams {
+            /// The defaults of docs/estimator.md §5, with `changes` applied (as `replace`).
+            #[new]
+            #[pyo3(signature = (**changes))]
+            fn new(changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+                Self { p: EstimatorParams::default() }.replace(changes)
+            }
+
+            /// A copy with the given fields replaced. Unknown names raise `TypeError`.
+            #[pyo3(signature = (**changes))]
+            fn replace(&self, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+                let mut out = self.clone();
+                if let Some(d) = changes {
+                    for (k, v) in d.iter() {
+                        let k: String = k.extract()?;
+                        out.set(&k, &v)?;
+                    }
+                }
+                Ok(out)
+            }
+
+            /// Raises `ParamError` naming the first invalid field.
+            fn validate(&self) -> PyResult<()> {
+                self.p.validate().map_err(param_error)
+            }
+
+            /// Every field by name.
+            fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                let d = PyDict::new(py);
+                for name in FIELDS {
+                    d.set_item(*name, self.get(py, name)?)?;
+                }
+                Ok(d)
+            }
+
+            /// The inverse of `to_dict`: needs every field, and no others.
+            #[staticmethod]
+            fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
+                kinds::require_fields(d, FIELDS, "EstimatorParams")?;
+                Self { p: EstimatorParams::default() }.replace(Some(d))
+            }
+
+            /// The names of every field, in order.
+            #[classattr]
+            #[pyo3(name = "FIELDS")]
+            fn fields_attr<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+                PyTuple::new(py, FIELDS)
+            }
+
+            /// `(name, kind, description)` of every field, from the core's table.
+            #[staticmethod]
+            fn schema() -> Vec<(&'static str, &'static str, &'static str)> {
+                FIELD_TABLE.to_vec()
+            }
+
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+                let py = slf.py();
+                let ctor = py.get_type::<Self>().getattr("from_dict")?;
+                let d = slf.get().to_dict(py)?;
+                PyTuple::new(py, [ctor, PyTuple::new(py, [d])?.into_any()])
+            }
+
+            fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+                self.p == other.p
+            }
+
+            #[classattr]
+            const __hash__: Option<Py<PyAny>> = None;
+
+            fn __repr__(&self) -> String {
+                format!("EstimatorParams({})", self.repr_fields().join(", "))
+            }
+
+            $(
+                #[doc = $doc]
+                #[getter]
+                fn $field<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                    kinds::$kind::get(py, &self.p.$field)
+                }
+            )*
+        }
+    };
+}
+omrctl_core::for_each_estimator_param!(py_estimator_params);
+
+/// How an output kind reads in Python (`flag3`: a tuple of three bools).
+mod out_kind {
+    use super::*;
+    pub fn vec3<'py>(py: Python<'py>, x: &Vector3<f64>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(vec_to_py(py, x).into_any())
+    }
+    pub fn scalar<'py>(py: Python<'py>, x: &f64) -> PyResult<Bound<'py, PyAny>> {
+        Ok(x.into_pyobject(py)?.into_any())
+    }
+    pub fn flag<'py>(py: Python<'py>, x: &bool) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pyo3::types::PyBool::new(py, *x).to_owned().into_any())
+    }
+    pub fn flag3<'py>(py: Python<'py>, x: &[bool; 3]) -> PyResult<Bound<'py, PyAny>> {
+        Ok(PyTuple::new(py, x.iter().copied())?.into_any())
+    }
+}
+
+/// What one `Estimator.update` estimated (every field of the core's output table).
+#[pyclass(frozen, module = "omrctl", name = "EstimatorOutput")]
+pub struct PyEstimatorOutput {
+    o: EstimatorOutput<f64>,
+}
+
+macro_rules! py_estimator_output {
+    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
+        const OUTPUT_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc),)*];
+
+        #[pymethods]
+        impl PyEstimatorOutput {
+            $(
+                #[doc = $doc]
+                #[getter]
+                fn $field<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                    out_kind::$kind(py, &self.o.$field)
+                }
+            )*
+
+            /// `(name, kind, description)` of every output, from the core's table.
+            #[staticmethod]
+            fn schema() -> Vec<(&'static str, &'static str, &'static str)> {
+                OUTPUT_TABLE.to_vec()
+            }
+
+            /// Every output by name.
+            fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                let d = PyDict::new(py);
+                $(d.set_item(stringify!($field), out_kind::$kind(py, &self.o.$field)?)?;)*
+                Ok(d)
+            }
+
+            /// Alias of `slipping`: the per-wheel slip flags.
+            #[getter]
+            fn slip_flags<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                out_kind::flag3(py, &self.o.slipping)
+            }
+
+            fn __repr__(&self) -> String {
+                format!(
+                    "EstimatorOutput(xi={:?}, xi_dot={:?}, slip={:?}, slipping={:?})",
+                    self.o.xi.as_slice(),
+                    self.o.xi_dot.as_slice(),
+                    self.o.slip.as_slice(),
+                    self.o.slipping
+                )
+            }
+        }
+    };
+}
+omrctl_core::for_each_estimator_output!(py_estimator_output);
+
+/// A copy of an estimator's runtime state, with the time of its last update.
+#[pyclass(frozen, module = "omrctl", name = "EstimatorSnapshot")]
+#[derive(Clone)]
+pub struct PyEstimatorSnapshot {
+    state: EstimatorState<f64, DEFAULT_HORIZON>,
+    t_prev: Option<f64>,
+}
+
+#[pymethods]
+impl PyEstimatorSnapshot {
+    /// CRC-32 of the state (the core's `EstimatorState::checksum`) and of `t_prev`.
+    #[getter]
+    fn checksum(&self) -> u32 {
+        let mut c = omrctl_core::crc::Crc32::new();
+        c.update(&self.state.checksum().to_le_bytes());
+        c.update(&self.t_prev.unwrap_or(f64::NAN).to_bits().to_le_bytes());
+        c.finish()
+    }
+
+    /// The gyro-bias estimate held in the state.
+    #[getter]
+    fn gyro_bias(&self) -> f64 {
+        self.state.x[3]
+    }
+
+    /// The pose held in the state.
+    #[getter]
+    fn xi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_to_py(py, &self.state.pose)
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        let bits = |s: &PyEstimatorSnapshot| s.t_prev.map(f64::to_bits);
+        self.state == other.state && bits(self) == bits(&other)
+    }
+
+    #[classattr]
+    const __hash__: Option<Py<PyAny>> = None;
+}
+
+/// The state estimator of `omrctl_core::estimate` (docs/estimator.md).
+///
+/// `Estimator(params=None, model=None)`: `params` an `EstimatorParams` (default: the
+/// defaults), `model` the `RobotModel` of the predictor and of the wheel geometry
+/// (default `RobotModel.paper()`).
+#[pyclass(module = "omrctl", name = "Estimator")]
+pub struct PyEstimator {
+    core: Box<DefaultEstimator<f64>>,
+    t_prev: Option<f64>,
+}
+
+/// A counter as Python gives it (any integer, e.g. a numpy int64), reduced modulo 2³².
+fn counter(item: &Bound<'_, PyAny>, i: usize) -> PyResult<u32> {
+    if item.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "input `counts[{i}]` must be an integer, got bool"
+        )));
+    }
+    let ix = item.call_method0("__index__").map_err(|_| {
+        PyTypeError::new_err(format!(
+            "input `counts[{i}]` must be an integer, got {}",
+            kinds::type_name(item)
+        ))
+    })?;
+    ix.rem(1u64 << 32)?.extract::<u32>()
+}
+
+fn counts_of(obj: &Bound<'_, PyAny>) -> PyResult<[u32; 3]> {
+    let n = obj
+        .len()
+        .map_err(|_| PyTypeError::new_err("input `counts` must be a sequence of three integers"))?;
+    if n != 3 {
+        return Err(EstimatorError::new_err(format!(
+            "input `counts` must have 3 entries, got {n}"
+        )));
+    }
+    let mut out = [0u32; 3];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = counter(&obj.get_item(i)?, i)?;
+    }
+    Ok(out)
+}
+
+fn pose_fix_of(obj: &Bound<'_, PyAny>) -> PyResult<PoseFix<f64>> {
+    let bad = || {
+        PyTypeError::new_err("input `pose_fix` must be ((x, y, theta), age) or (x, y, theta, age)")
+    };
+    let n = obj.len().map_err(|_| bad())?;
+    match n {
+        2 => Ok(PoseFix {
+            xi: vec_from_py::<f64, 3>(&obj.get_item(0)?, "input `pose_fix.xi`", false)?,
+            age: real_named(&obj.get_item(1)?, "pose_fix.age")?,
+        }),
+        4 => {
+            let f = |i: usize, name: &str| real_named(&obj.get_item(i)?, name);
+            Ok(PoseFix {
+                xi: Vector3::new(
+                    f(0, "pose_fix.xi[0]")?,
+                    f(1, "pose_fix.xi[1]")?,
+                    f(2, "pose_fix.xi[2]")?,
+                ),
+                age: f(3, "pose_fix.age")?,
+            })
+        }
+        _ => Err(bad()),
+    }
+}
+
+#[pymethods]
+impl PyEstimator {
+    #[new]
+    #[pyo3(signature = (params = None, model = None))]
+    fn new(
+        params: Option<PyRef<'_, PyEstimatorParams>>,
+        model: Option<PyRef<'_, PyRobotModel>>,
+    ) -> PyResult<Self> {
+        let p = params.map(|p| p.p).unwrap_or_default();
+        let m = model.map(|m| m.m).unwrap_or_else(RobotModel::paper);
+        Ok(Self {
+            core: Box::new(DefaultEstimator::new(p, m).map_err(param_error)?),
+            t_prev: None,
+        })
+    }
+
+    /// One update at time `t` (s, strictly increasing): `counts` the three encoder
+    /// counters (integers, wrapping modulo 2³²), `gyro_z` the rate gyro (rad/s), `u` the
+    /// voltages applied over the last interval (for the model predictor), `pose_fix`
+    /// `((x, y, theta), age)` or `(x, y, theta, age)`. Raises `EstimatorError` (a
+    /// `ValueError`) naming the field; the state is then unchanged.
+    #[pyo3(signature = (t, counts, gyro_z, u = None, pose_fix = None))]
+    fn update(
+        &mut self,
+        t: &Bound<'_, PyAny>,
+        counts: &Bound<'_, PyAny>,
+        gyro_z: &Bound<'_, PyAny>,
+        u: Option<&Bound<'_, PyAny>>,
+        pose_fix: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyEstimatorOutput> {
+        let t = real_named(t, "t")?;
+        if !t.is_finite() {
+            return Err(EstimatorError::new_err(
+                "input `t` is not finite; state unchanged",
+            ));
+        }
+        let dt = match self.t_prev {
+            Some(tp) => t - tp,
+            None => 0.0,
+        };
+        let input = EstimatorInput {
+            dt,
+            counts: counts_of(counts)?,
+            gyro_z: real_named(gyro_z, "gyro_z")?,
+            u: u.filter(|u| !u.is_none())
+                .map(|u| vec_from_py::<f64, 3>(u, "input `u`", false))
+                .transpose()?,
+            pose_fix: pose_fix
+                .filter(|f| !f.is_none())
+                .map(pose_fix_of)
+                .transpose()?,
+        };
+        let o = self.core.update(&input).map_err(estimate_error)?;
+        self.t_prev = Some(t);
+        Ok(PyEstimatorOutput { o })
+    }
+
+    /// A copy of the runtime state.
+    fn snapshot(&self) -> PyEstimatorSnapshot {
+        PyEstimatorSnapshot {
+            state: self.core.snapshot(),
+            t_prev: self.t_prev,
+        }
+    }
+
+    /// Replaces the state by `snapshot`; `ParamError` for an invalid one (state kept).
+    fn restore(&mut self, snapshot: PyRef<'_, PyEstimatorSnapshot>) -> PyResult<()> {
+        self.core.restore(snapshot.state).map_err(param_error)?;
+        self.t_prev = snapshot.t_prev;
+        Ok(())
+    }
+
+    /// Back to the initial state; the next update is a first one.
+    fn reset(&mut self) {
+        self.core.reset();
+        self.t_prev = None;
+    }
+
+    /// The parameters.
+    #[getter]
+    fn params(&self) -> PyEstimatorParams {
+        PyEstimatorParams {
+            p: *self.core.params(),
+        }
+    }
+}
