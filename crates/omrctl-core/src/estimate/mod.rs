@@ -560,14 +560,25 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let r_w = qr * qr / c(6.0) + p.wheel_rate_noise * p.wheel_rate_noise;
         let k = dt / (p.slip_tau + dt);
         let mut use_wheel = [true; 3];
+        let mut fails = [false; 3];
         for i in 0..3 {
             let (_, hph) = ph(&s.p, &dv.h[i]);
             let nis = (z[i] - dot4(&dv.h[i], &s.x)) / (hph + r_w).sqrt();
             let prev = s.score[i];
             s.score[i] = prev + k * (nis - prev);
             s.slipping[i] = s.score[i].abs() > p.slip_threshold;
-            use_wheel[i] = !p.slip_detector || (!s.slipping[i] && nis.abs() <= p.wheel_gate);
+            fails[i] = s.slipping[i] || nis.abs() > p.wheel_gate;
         }
+        // One wheel at most is left out (E7): the model and the gyro give one wheel's
+        // worth of redundancy, so when two or three disagree the prediction is what is
+        // wrong (all wheels slipping together, a traction limit), and every wheel is kept.
+        let n_fail = fails.iter().filter(|f| **f).count();
+        if p.slip_detector && n_fail == 1 {
+            for i in 0..3 {
+                use_wheel[i] = !fails[i];
+            }
+        }
+
         for i in 0..3 {
             if use_wheel[i] {
                 let y = z[i] - dot4(&dv.h[i], &s.x);
