@@ -235,7 +235,29 @@ fn an_outlier_fix_is_rejected_and_changes_nothing() {
     });
     let o = e.update(&inp).unwrap();
     assert!(o.fix_rejected && !o.fix_accepted && o.fix_distance > 16.27);
-    assert_eq!(e.snapshot(), without.snapshot());
+    // Nothing but the count of refusals in a row moved.
+    let mut refused = e.snapshot();
+    assert_eq!(refused.rejections, 1);
+    refused.rejections = 0;
+    assert_eq!(refused, without.snapshot());
+    // After `fix_reset_after` refusals in a row the next fix resets the pose (E9').
+    let mut r = e.clone();
+    let mut last = None;
+    for _ in 0..10 {
+        last = Some(r.update(&inp).unwrap());
+    }
+    let o = last.unwrap();
+    assert!(o.fix_reset && o.fix_accepted);
+    assert!((r.state().pose[0] - 2.0).abs() < 1e-9);
+    let never = EstimatorParams::<f64> {
+        fix_reset_after: 0.0,
+        ..Default::default()
+    };
+    let mut n = DefaultEstimator::new(never, RobotModel::paper()).unwrap();
+    n.update(&w.input(1e-3, None)).unwrap();
+    for _ in 0..20 {
+        assert!(n.update(&inp).unwrap().fix_rejected);
+    }
     // The same fix, consistent with the estimate, is accepted and moves it.
     inp.pose_fix = Some(PoseFix {
         xi: Vector3::new(0.001, 0.0, 0.0),

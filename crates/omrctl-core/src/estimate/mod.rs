@@ -72,6 +72,8 @@ pub struct EstimatorOutput<T> {
     pub fix_accepted: bool,
     /// `true` when a pose fix was given and refused (outlier gate or older than the horizon).
     pub fix_rejected: bool,
+    /// `true` when the fix reset the pose after `fix_reset_after` refusals in a row.
+    pub fix_reset: bool,
     /// The squared Mahalanobis distance of the fix (0 without one, or when too old).
     pub fix_distance: T,
     /// Interval of this update (0 on the first).
@@ -94,6 +96,7 @@ macro_rules! for_each_estimator_output {
             xi_sigma: vec3 = "Standard deviation of ξ̂ (m, m, rad).",
             fix_accepted: flag = "True when a pose fix was given and fused (E9).",
             fix_rejected: flag = "True when a pose fix was given and refused (gate or older than the horizon).",
+            fix_reset: flag = "True when the fix reset the pose after fix_reset_after refusals in a row (E9').",
             fix_distance: scalar = "Squared Mahalanobis distance of the fix (0 without one).",
             dt: scalar = "Interval of this update (0 on the first).",
         }
@@ -189,6 +192,8 @@ pub struct EstimatorState<T, const N: usize> {
     pub head: u32,
     /// Valid history entries (≤ N).
     pub len: u32,
+    /// Pose fixes refused by the gate in a row (E9').
+    pub rejections: u32,
 }
 
 impl<T: Real, const N: usize> EstimatorState<T, N> {
@@ -207,6 +212,7 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
             history: [[T::zero(); 10]; N],
             head: 0,
             len: 0,
+            rejections: 0,
         }
     }
 
@@ -241,6 +247,7 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
         crc.update(&self.steps.to_le_bytes());
         crc.update(&self.head.to_le_bytes());
         crc.update(&self.len.to_le_bytes());
+        crc.update(&self.rejections.to_le_bytes());
         crc.finish()
     }
 
@@ -328,6 +335,7 @@ const FIX_LIMIT: f64 = 1e6;
 struct FixResult<T> {
     accepted: bool,
     rejected: bool,
+    reset: bool,
     distance: T,
 }
 
@@ -499,6 +507,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             None => FixResult {
                 accepted: false,
                 rejected: false,
+                reset: false,
                 distance: T::zero(),
             },
         };
@@ -553,7 +562,16 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         if p.use_gyro {
             let hg = [T::zero(), T::zero(), T::one(), T::one()];
             let y = inp.gyro_z - dot4(&hg, &s.x);
-            scalar_update(&mut s.x, &mut s.p, &hg, y, p.gyro_noise * p.gyro_noise);
+            let r_g = p.gyro_noise * p.gyro_noise;
+            if p.slip_detector && s.slipping.iter().any(|f| *f) {
+                // While a wheel slips, the wheels cannot tell the bias: the gyro, its
+                // bias taken as known, measures ω alone (E5').
+                let ho = [T::zero(), T::zero(), T::one(), T::zero()];
+                let r_o = r_g + s.p[3][3];
+                scalar_update(&mut s.x, &mut s.p, &ho, y, r_o);
+            } else {
+                scalar_update(&mut s.x, &mut s.p, &hg, y, r_g);
+            }
         }
         // (E6)–(E7): the wheels, scored against the same prior, then fused one by one.
         let qr = dv.quantum / dt;
@@ -569,16 +587,11 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             s.slipping[i] = s.score[i].abs() > p.slip_threshold;
             fails[i] = s.slipping[i] || nis.abs() > p.wheel_gate;
         }
-        // One wheel at most is left out (E7): the model and the gyro give one wheel's
-        // worth of redundancy, so when two or three disagree the prediction is what is
-        // wrong (all wheels slipping together, a traction limit), and every wheel is kept.
-        let n_fail = fails.iter().filter(|f| **f).count();
-        if p.slip_detector && n_fail == 1 {
+        if p.slip_detector {
             for i in 0..3 {
                 use_wheel[i] = !fails[i];
             }
         }
-
         for i in 0..3 {
             if use_wheel[i] {
                 let y = z[i] - dot4(&dv.h[i], &s.x);
@@ -620,6 +633,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let rejected = FixResult {
             accepted: false,
             rejected: true,
+            reset: false,
             distance: T::zero(),
         };
         let st = &self.state;
@@ -665,16 +679,29 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         if !d2.is_finite() {
             return rejected;
         }
-        if d2 > self.params.fix_gate {
+        let n_reset = self.params.fix_reset_after;
+        let reset = d2 > self.params.fix_gate
+            && n_reset > T::zero()
+            && c::<T>(f64::from(st.rejections) + 1.0) > n_reset;
+        if d2 > self.params.fix_gate && !reset {
+            self.state.rejections = self.state.rejections.saturating_add(1);
             return FixResult {
                 accepted: false,
                 rejected: true,
+                reset: false,
                 distance: d2,
             };
         }
-        let gain = p_then * s_inv;
+        // (E9), or with `reset` (E9') the gain I: the pose becomes the fix and its
+        // covariance the fix's.
+        let (gain, dp) = if reset {
+            let r = Matrix3::from_diagonal(&sf.component_mul(&sf));
+            (Matrix3::identity(), p_then - r)
+        } else {
+            let g = p_then * s_inv;
+            (g, g * p_then)
+        };
         let delta = gain * y;
-        let dp = gain * p_then;
         let dp = (dp + dp.transpose()) * c::<T>(0.5);
         if !(delta.iter().all(|v| v.is_finite()) && dp.iter().all(|v| v.is_finite())) {
             return rejected;
@@ -702,9 +729,11 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         correct(&mut pose, &mut cov);
         self.state.pose = pose;
         self.state.p_pose = cov;
+        self.state.rejections = 0;
         FixResult {
             accepted: true,
             rejected: false,
+            reset,
             distance: d2,
         }
     }
@@ -728,6 +757,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             ),
             fix_accepted: fix.accepted,
             fix_rejected: fix.rejected,
+            fix_reset: fix.reset,
             fix_distance: fix.distance,
             dt,
         }

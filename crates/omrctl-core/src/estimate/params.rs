@@ -55,6 +55,9 @@ pub struct EstimatorParams<T> {
     /// d²_max: a fix whose squared Mahalanobis distance exceeds it is rejected (E9).
     /// Default 16.27 (χ², 3 degrees of freedom, 99.9 %).
     pub fix_gate: T,
+    /// n_reset: after this many fixes in a row refused by the gate, the next one resets
+    /// the pose to the fix (E9'); 0 never resets. Default 10 (0.2 s at 50 Hz).
+    pub fix_reset_after: T,
     /// g_w: a wheel whose normalised innovation exceeds it in one sample is left out of
     /// that sample's update (E7). Default 4 (the quantisation alone stays below √6).
     pub wheel_gate: T,
@@ -93,6 +96,7 @@ macro_rules! for_each_estimator_param {
             pose_walk: vec3 = "q_ξ >= 0 (m/√s, m/√s, rad/√s), random walk of the dead-reckoned pose (E8).",
             fix_noise: vec3 = "σ_fix > 0 (m, m, rad), standard deviation of a pose fix (E9).",
             fix_gate: scalar = "d²_max > 0, Mahalanobis gate of a pose fix (E9).",
+            fix_reset_after: scalar = "n_reset >= 0 (whole), refused fixes in a row after which the next resets the pose (E9'); 0: never.",
             wheel_gate: scalar = "g_w > 0, per-sample gate of a wheel's normalised innovation (E7).",
             slip_tau: scalar = "τ_s > 0 (s), time constant of the slip score (E7).",
             slip_threshold: scalar = "κ_s > 0, slip flag threshold of the score (E7).",
@@ -134,6 +138,7 @@ impl<T: Real> Default for EstimatorParams<T> {
             pose_walk: Vector3::new(c(0.02), c(0.02), c(0.01)),
             fix_noise: Vector3::repeat(c(0.002)),
             fix_gate: c(16.27),
+            fix_reset_after: c(10.0),
             wheel_gate: c(4.0),
             slip_tau: c(0.004),
             slip_threshold: c(1.5),
@@ -182,6 +187,10 @@ impl<T: Real> EstimatorParams<T> {
             check::positive(self.fix_noise[i], V3[4][i])?;
         }
         check::positive(self.fix_gate, "fix_gate")?;
+        check::non_negative(self.fix_reset_after, "fix_reset_after")?;
+        if self.fix_reset_after.fract() != T::zero() {
+            return Err(ParamError::new("fix_reset_after", "must be a whole number"));
+        }
         check::positive(self.wheel_gate, "wheel_gate")?;
         check::positive(self.slip_tau, "slip_tau")?;
         check::positive(self.slip_threshold, "slip_threshold")?;
@@ -212,6 +221,7 @@ impl<T: Real> EstimatorParams<T> {
             pose_walk: self.pose_walk.cast(),
             fix_noise: self.fix_noise.cast(),
             fix_gate: s(self.fix_gate),
+            fix_reset_after: s(self.fix_reset_after),
             wheel_gate: s(self.wheel_gate),
             slip_tau: s(self.slip_tau),
             slip_threshold: s(self.slip_threshold),
