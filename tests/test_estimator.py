@@ -19,7 +19,7 @@ def _drive(est: omrctl.Estimator, steps: int, offset: int = 0, rate: float = 4.0
     for k in range(steps):
         t = k * 1e-3
         a = np.array([rate, -rate, 0.0]) * t
-        counts = [(int(math.floor(x / q)) + offset) % (1 << 32) for x in a]
+        counts = [(math.floor(x / q) + offset) % (1 << 32) for x in a]
         out = est.update(t, counts, 0.0)
     assert out is not None
     return out
@@ -30,7 +30,7 @@ def _drive_on(est: omrctl.Estimator, k0: int, k1: int, rate: float = 4.0) -> omr
     out = None
     for k in range(k0, k1):
         a = np.array([rate, -rate, 0.0]) * k * 1e-3
-        out = est.update(k * 1e-3, [int(math.floor(x / q)) % (1 << 32) for x in a], 0.0)
+        out = est.update(k * 1e-3, [math.floor(x / q) % (1 << 32) for x in a], 0.0)
     assert out is not None
     return out
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _omrctl
 from ._typing import FloatArray
@@ -58,7 +59,7 @@ class EstimateLog:
     fixes_accepted: int = 0
     fixes_rejected: int = 0
 
-    def arrays(self) -> dict[str, FloatArray]:
+    def arrays(self) -> dict[str, npt.NDArray[Any]]:
         """Every list as an array."""
         return {
             "t": np.asarray(self.t),

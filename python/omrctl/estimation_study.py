@@ -55,9 +55,7 @@ def _robot(draw: FloatArray | None) -> PlantParams:
     p = PlantParams()
     if draw is None:
         return p
-    return PlantParams(
-        m=p.m * draw[0], J=p.J * draw[1], r=p.r, l=p.l, a=tuple(np.asarray(p.a) * draw[2:5]), b=p.b
-    )
+    return PlantParams(m=p.m * draw[0], J=p.J * draw[1], r=p.r, l=p.l, a=tuple(np.asarray(p.a) * draw[2:5]), b=p.b)
 
 
 def run(
@@ -141,11 +139,12 @@ def main(argv: list[str] | None = None) -> None:
             show(f"event {ev[0]}", run(1, "fixes", 10.0, event=ev))
             show(f"event {ev[0]}, slip detector off", run(1, "fixes", 10.0, event=ev, slip_detector=False))
     if only is None or "ablations" in only:
-        for name, ch in {
+        ablations: dict[str, dict[str, Any]] = {
             "model predictor off": {"model_predictor": False},
             "gyro off": {"use_gyro": False},
             "latency compensation off": {"latency_compensation": False},
-        }.items():
+        }
+        for name, ch in ablations.items():
             show(f"ablation {name}, fixes", run(1, "fixes", 10.0, **ch))
             show(f"ablation {name}, no fixes", run(1, "none", 10.0, **ch))
     print(f"wall {time.perf_counter() - t0:.0f} s", flush=True)

@@ -358,7 +358,7 @@ class EncoderCounts:
         """The counters at time t."""
         enc = self._angles
         a = enc._true_angle(enc._tick(t), plant)[self.row]
-        c = [(int(math.floor(float(x) / self.quantum)) + self.offset) % (1 << 32) for x in a]
+        c = [(math.floor(float(x) / self.quantum) + self.offset) % (1 << 32) for x in a]
         return c[0], c[1], c[2]
 
 

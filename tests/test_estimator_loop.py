@@ -1,0 +1,57 @@
+"""The estimator in the closed loop on MuJoCo (the recommended preset at 1 kHz, 2048
+counts/rev, gyro sigma 0.005 rad/s bias 0.01 rad/s, pose fixes 50 Hz, 2 mm/2 mrad, 20 ms
+old), through the raw sensor models, and each mechanism's ablation: both sides asserted."""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Any
+
+import pytest
+
+pytest.importorskip("mujoco")
+
+from omrctl.estimation_study import run
+
+SECONDS = 10.0
+STALL = ("stall", 5.0, 6.0)
+
+
+@cache
+def _run(sensing: str, event: tuple[str, float, float] | None = None, **changes: Any) -> dict[str, Any]:
+    return run(1, sensing, SECONDS, event=event, **changes)
+
+
+def test_with_fixes_the_funnel_is_held_and_the_pose_tracks() -> None:
+    r = _run("fixes")
+    assert r["held"]
+    assert max(abs(x) for x in r["pose_err_end"][:2]) < 0.005
+    assert abs(r["bias_end"] - 0.01) < 0.002
+    assert r["fixes"][0] > 0.9 * sum(r["fixes"])
+
+
+def test_model_predictor_ablation() -> None:
+    on, off = _run("fixes"), _run("fixes", model_predictor=False)
+    assert on["held"] and max(on["tail_max_e"][:2]) < 0.01
+    assert not off["held"] and max(off["tail_max_e"][:2]) > 10 * max(on["tail_max_e"][:2])
+
+
+def test_gyro_ablation() -> None:
+    on, off = _run("none"), _run("none", use_gyro=False)
+    assert abs(on["pose_err_end"][2]) < 0.02
+    assert abs(off["pose_err_end"][2]) > 5 * abs(on["pose_err_end"][2])
+
+
+def test_slip_detector_ablation_on_a_stalled_wheel() -> None:
+    on, off = _run("fixes", STALL), _run("fixes", STALL, slip_detector=False)
+    assert on["flag_delay_ms"] is not None and on["flag_delay_ms"] <= 20.0
+    assert on["vel_err_event"] < 0.075
+    assert off["vel_err_event"] > 1.5 * on["vel_err_event"]
+
+
+def test_latency_compensation_ablation() -> None:
+    on, off = _run("fixes"), _run("fixes", latency_compensation=False)
+    e_on = max(abs(x) for x in on["tail_max_e"][:2])
+    e_off = max(abs(x) for x in off["tail_max_e"][:2])
+    assert e_on < 0.004
+    assert e_off > 1.5 * e_on
