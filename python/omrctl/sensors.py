@@ -1,4 +1,5 @@
-"""What the controller is told about the robot: sensor models behind one hook.
+"""What the controller is told about the robot: every sensor model, behind one hook
+(the closed loop's ``sensor=``; :mod:`omrctl.sim.hooks` re-exports them).
 
 A sensor is called as ``sensor(t, plant) -> (xi_m, xi_dot_m)`` (also ``sensor.measure(t,
 plant)``) at the control instant t, on any plant with ``xi`` and ``xi_dot``
@@ -17,6 +18,9 @@ first call, after :meth:`reset`, or when t goes backwards.
   kinematics ``xi_dot = r H^-1(theta) omega`` (Algorithm 1, line 4; (7)) from the encoders,
   heading from the gyro, position integrated (dead reckoning) or taken from the truth.
 * :class:`Delayed` -- any sensor, a fixed number of samples late.
+* :class:`Noisy` -- a noise model (:class:`omrctl.plant.SensorNoise`, :class:`RowNoise`)
+  applied to what an inner sensor gives (default :class:`PlantState`, the plant's values
+  in its own form); :class:`Held` -- a sensor frozen over a time window.
 
 Raw signals, for an on-board estimator (:class:`omrctl.estimation.EstimatedState`):
 
@@ -32,7 +36,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -45,9 +49,14 @@ __all__ = [
     "EncoderCounts",
     "EncoderOdometry",
     "Gyro",
+    "Held",
     "Measurement",
+    "NoiseModel",
+    "Noisy",
+    "PlantState",
     "PoseFixes",
     "RateGyro",
+    "RowNoise",
     "Sensor",
     "TrueState",
     "WheelEncoders",
@@ -117,6 +126,9 @@ class TrueState(_Measures):
 
     def reset(self) -> None:
         """Nothing to forget."""
+
+    def __repr__(self) -> str:
+        return "TrueState()"
 
 
 class _Clocked:
@@ -434,6 +446,80 @@ class PoseFixes:
             return None
         t_m, xi = self._past[0]
         return xi + self.sigma * self._rng.standard_normal(3), t - t_m
+
+
+NoiseModel = Callable[[Any, Any], tuple[Any, Any]]
+"""``noise(xi, xi_dot) -> (xi_measured, xi_dot_measured)``, e.g.
+:class:`omrctl.plant.SensorNoise` or :class:`omrctl.plant.WheelSpeedNoise` (3-vectors),
+:class:`RowNoise` (rows)."""
+
+
+class PlantState:
+    """The plant's ``xi`` and ``xi_dot`` exactly as the plant gives them (tuples from the
+    scalar plant, arrays of rows from a bank): the inner sensor of :class:`Noisy`, so that
+    a noise model sees the plant's own form; :class:`TrueState` copies into arrays."""
+
+    def __call__(self, t: float, plant: Any) -> Any:
+        return plant.xi, plant.xi_dot
+
+    def __repr__(self) -> str:
+        return "PlantState()"
+
+
+_PLANT = PlantState()
+
+
+class Noisy:
+    """``noise`` applied to what ``inner`` measures (default: the plant's state as it
+    gives it)."""
+
+    def __init__(self, noise: NoiseModel, inner: Sensor = _PLANT) -> None:
+        self.noise = noise
+        self.inner = inner
+
+    def __call__(self, t: float, plant: Any) -> Any:
+        xi, xi_dot = self.inner(t, plant)
+        return self.noise(xi, xi_dot)
+
+
+class Held:
+    """What ``inner`` measured at the start of ``[start, start + length)``, repeated over
+    that window (a sensor that returns a stale value); outside it, ``inner``."""
+
+    def __init__(self, start: float, length: float, inner: Sensor = _PLANT) -> None:
+        self.start = float(start)
+        self.length = float(length)
+        self.inner = inner
+        self._held: Any = None
+
+    def __call__(self, t: float, plant: Any) -> Any:
+        m = self.inner(t, plant)
+        if self.start <= t < self.start + self.length:
+            if self._held is None:
+                self._held = m
+            return self._held
+        return m
+
+
+class RowNoise:
+    """White measurement noise on rows, one draw per run index shared by ``groups``
+    blocks of ``runs`` rows (so that every controller of a batch sees the same noise).
+
+    ``sigma`` holds the six standard deviations of (xi, xi_dot); the generator is seeded
+    with ``seed`` (a sequence of ints, see :func:`numpy.random.default_rng`).
+    """
+
+    def __init__(self, sigma: Sequence[float], runs: int, groups: int, seed: Sequence[int]) -> None:
+        self.sigma = np.asarray(sigma, dtype=np.float64)
+        if self.sigma.shape != (6,):
+            raise ValueError(f"RowNoise: sigma must have 6 entries, got {self.sigma.shape}")
+        self.runs = int(runs)
+        self.groups = int(groups)
+        self.rng = np.random.default_rng(list(seed))
+
+    def __call__(self, xi: FloatArray, xi_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        d = np.tile(self.rng.standard_normal((self.runs, 6)) * self.sigma, (self.groups, 1))
+        return xi + d[:, :3], xi_dot + d[:, 3:]
 
 
 def as_noise_model(sensor: Sensor, plant: Any, row: int = 0) -> Callable[[Vec3, Vec3], tuple[Vec3, Vec3]]:

@@ -1,11 +1,9 @@
 """Hooks of the closed loop: how the controller sees the plant, and what the plant gets.
 
-**Sensors.**  A sensor is a callable ``measure(t, plant) -> (xi_m, xi_dot_m)`` in the
-plant's own form (tuples for the scalar :class:`~omrctl.plant.Plant`, arrays (n, 3) for a
-bank).  They compose: :class:`TrueState` reads the plant, :class:`Noisy` adds a noise
-model to what an inner sensor gives, :class:`Delayed` delays it by whole samples, and
-:class:`Held` freezes it over a time window (a stale sensor), e.g.
-``Delayed(1, Noisy(SensorNoise(1e-3, 1e-2, seed=0)))``.
+**Sensors** live in :mod:`omrctl.sensors` (one framework: true state, noise, delay,
+stale values, encoders, gyro, pose fixes); the names the loop has always offered here
+(:class:`TrueState`, :class:`Noisy`, :class:`Delayed`, :class:`Held`, :class:`RowNoise`)
+are re-exported, e.g. ``Delayed(1, Noisy(SensorNoise(1e-3, 1e-2, seed=0)))``.
 
 **Actuators.**  An actuator is a callable ``actuate(t, u) -> u_applied``: what reaches the
 wheels when the controller commands u (:class:`SupplyLimit`, or a fault).  Where it gives
@@ -14,13 +12,11 @@ less than commanded (in magnitude), the sample counts as "at the limit" in the m
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 
-from .._typing import FloatArray
-from ..plant import DelayLine
+from ..sensors import Delayed, Held, NoiseModel, Noisy, RowNoise, Sensor, TrueState
 
 __all__ = [
     "Sensor",
@@ -34,107 +30,11 @@ __all__ = [
     "SupplyLimit",
 ]
 
-Measurement = tuple[Any, Any]
-
-NoiseModel = Callable[[Any, Any], Measurement]
-"""``noise(xi, xi_dot) -> (xi_measured, xi_dot_measured)``, e.g.
-:class:`omrctl.plant.SensorNoise` or :class:`omrctl.plant.WheelSpeedNoise` (3-vectors),
-:class:`RowNoise` (rows)."""
-
-
-class Sensor(Protocol):
-    """``measure(t, plant) -> (xi_m, xi_dot_m)``."""
-
-    def __call__(self, t: float, plant: Any) -> Measurement: ...
-
 
 class Actuator(Protocol):
     """``actuate(t, u) -> u_applied``."""
 
     def __call__(self, t: float, u: Any) -> Any: ...
-
-
-class TrueState:
-    """The plant's true pose and velocity."""
-
-    def __call__(self, t: float, plant: Any) -> Measurement:
-        return plant.xi, plant.xi_dot
-
-    def __repr__(self) -> str:
-        return "TrueState()"
-
-
-_TRUE = TrueState()
-
-
-class Noisy:
-    """``noise`` applied to what ``inner`` measures (default: the true state)."""
-
-    def __init__(self, noise: NoiseModel, inner: Sensor = _TRUE) -> None:
-        self.noise = noise
-        self.inner = inner
-
-    def __call__(self, t: float, plant: Any) -> Measurement:
-        xi, xi_dot = self.inner(t, plant)
-        return self.noise(xi, xi_dot)
-
-
-class Delayed:
-    """What ``inner`` measured ``steps`` samples earlier (the first measurement until
-    then): ``Delayed(1)`` is the one-sample delay of a sampled loop."""
-
-    def __init__(self, steps: int, inner: Sensor = _TRUE) -> None:
-        if steps < 0:
-            raise ValueError(f"Delayed: steps must be >= 0, got {steps}")
-        self.steps = int(steps)
-        self.inner = inner
-        self._line: DelayLine[Measurement] = DelayLine(self.steps)
-
-    def __call__(self, t: float, plant: Any) -> Measurement:
-        xi, xi_dot = self.inner(t, plant)
-        if isinstance(xi, np.ndarray):  # rows may be replaced in place later: keep a copy
-            xi, xi_dot = xi.copy(), np.array(xi_dot, copy=True)
-        return self._line.push((xi, xi_dot))
-
-
-class Held:
-    """What ``inner`` measured at the start of ``[start, start + length)``, repeated over
-    that window (a sensor that returns a stale value); outside it, ``inner``."""
-
-    def __init__(self, start: float, length: float, inner: Sensor = _TRUE) -> None:
-        self.start = float(start)
-        self.length = float(length)
-        self.inner = inner
-        self._held: Measurement | None = None
-
-    def __call__(self, t: float, plant: Any) -> Measurement:
-        m = self.inner(t, plant)
-        if self.start <= t < self.start + self.length:
-            if self._held is None:
-                self._held = m
-            return self._held
-        return m
-
-
-class RowNoise:
-    """White measurement noise on rows, one draw per run index shared by ``groups``
-    blocks of ``runs`` rows (so that every controller of a batch sees the same noise).
-
-    ``sigma`` holds the six standard deviations of (xi, xi_dot); the generator is seeded
-    with ``seed`` (a sequence of ints, see :func:`numpy.random.default_rng`).
-    """
-
-    def __init__(self, sigma: Sequence[float], runs: int, groups: int, seed: Sequence[int]) -> None:
-        self.sigma = np.asarray(sigma, dtype=np.float64)
-        if self.sigma.shape != (6,):
-            raise ValueError(f"RowNoise: sigma must have 6 entries, got {self.sigma.shape}")
-        self.runs = int(runs)
-        self.groups = int(groups)
-        self.rng = np.random.default_rng(list(seed))
-
-    def __call__(self, xi: FloatArray, xi_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
-        d = np.tile(self.rng.standard_normal((self.runs, 6)) * self.sigma, (self.groups, 1))
-        return xi + d[:, :3], xi_dot + d[:, 3:]
 
 
 class SupplyLimit:
