@@ -58,6 +58,18 @@ def _robot(draw: FloatArray | None) -> PlantParams:
     return PlantParams(m=p.m * draw[0], J=p.J * draw[1], r=p.r, l=p.l, a=tuple(np.asarray(p.a) * draw[2:5]), b=p.b)
 
 
+def _controller(name: str, case: int, model: omrctl.RobotModel) -> Any:
+    if name == "recommended":
+        return omrctl.Controller(omrctl.Params.recommended(case, model))
+    if name == "paper":
+        return omrctl.Controller(omrctl.Params.paper(case))
+    if name == "pid":
+        from .baselines import PID, PIDGains
+
+        return PID(PIDGains.from_bandwidth(12.7))
+    raise ValueError(f"controller must be 'recommended', 'paper' or 'pid', got {name!r}")
+
+
 def run(
     case: int = 1,
     sensing: str = "fixes",
@@ -65,10 +77,13 @@ def run(
     draw: FloatArray | None = None,
     event: tuple[str, float, float] | None = None,
     seed: int = 0,
+    controller: str = "recommended",
     **changes: Any,
 ) -> dict[str, Any]:
     """One closed-loop MuJoCo run; ``sensing`` is ``"true"``, ``"fixes"`` or ``"none"``
-    (the estimator with or without pose fixes); ``changes`` go to the EstimatorParams."""
+    (the estimator with or without pose fixes); ``controller`` ``"recommended"`` or
+    ``"paper"`` (Case ``case``) or ``"pid"`` (the tuned PID baseline); ``changes`` go to
+    the EstimatorParams."""
     model = omrctl.RobotModel.paper()
     bank = MujocoPlant(_robot(draw))
     single = bank.single()
@@ -78,7 +93,7 @@ def run(
         est = omrctl.Estimator(omrctl.EstimatorParams(pose_0=list(XI0), **changes), model)
         fixes = PoseFixes(50.0, 0.02, seed=seed + 2) if sensing == "fixes" else None
         sens = EstimatedState(est, EncoderCounts(2048), RateGyro(0.005, 0.01, seed=seed + 1), fixes)
-    ctrl = omrctl.Controller(omrctl.Params.recommended(case, model))
+    ctrl = _controller(controller, case, model)
     noise = as_noise_model(sens, plant) if sens is not None else None
     res = omrctl.simulate(ctrl, plant=plant, xi0=XI0, duration=seconds, noise=noise, progress=False)
     m = res.metrics
@@ -124,6 +139,10 @@ def main(argv: list[str] | None = None) -> None:
         for case in (1, 2):
             for sensing in ("true", "fixes", "none"):
                 show(f"case {case}, {sensing}", run(case, sensing, args.seconds))
+    if only is None or "controllers" in only:
+        for ctrl, case in (("paper", 1), ("paper", 2), ("pid", 1)):
+            for sensing in ("true", "fixes"):
+                show(f"{ctrl} case {case}, {sensing}", run(case, sensing, args.seconds, controller=ctrl))
     if only is None or "mc" in only:
         rng = np.random.default_rng(2026)
         for case in (1, 2):

@@ -443,3 +443,42 @@ proptest! {
         prop_assert_eq!(a.state().pose, b.state().pose);
     }
 }
+
+#[test]
+fn a_tick_counter_times_the_updates_across_its_wrap() {
+    let p = EstimatorParams::<f64>::default();
+    let mut a = DefaultEstimator::new(p, RobotModel::paper()).unwrap();
+    let mut b = DefaultEstimator::new(p, RobotModel::paper()).unwrap();
+    let mut w = World::new(3, 0.0);
+    // 1 kHz from a 1 MHz timer started 200 ms before its wrap.
+    let mut ticks = u32::MAX - 200_000;
+    for _ in 0..500 {
+        let i = w.input(1e-3, None);
+        let oa = a.update(&i).unwrap();
+        let ob = b
+            .update_at_ticks(ticks, 1e-6, &EstimatorInput { dt: 99.0, ..i })
+            .unwrap();
+        assert!((oa.xi - ob.xi).norm() < 1e-9 && (oa.xi_dot - ob.xi_dot).norm() < 1e-6);
+        w.advance(1e-3, None);
+        ticks = ticks.wrapping_add(1000);
+    }
+    let s = b.snapshot();
+    let i = w.input(1e-3, None);
+    let stale = ticks.wrapping_sub(1000);
+    assert_eq!(
+        b.update_at_ticks(stale, 1e-6, &i),
+        Err(EstimateError::IntervalNotPositive)
+    );
+    assert_eq!(b.snapshot(), s);
+    // A rejected sample does not move the reference: the next interval covers both.
+    let bad = EstimatorInput {
+        gyro_z: f64::NAN,
+        ..i
+    };
+    assert!(b.update_at_ticks(ticks, 1e-6, &bad).is_err());
+    w.advance(1e-3, None);
+    let o = b
+        .update_at_ticks(ticks.wrapping_add(1000), 1e-6, &w.input(1e-3, None))
+        .unwrap();
+    assert!((o.dt - 2e-3).abs() < 1e-12);
+}

@@ -194,6 +194,8 @@ pub struct EstimatorState<T, const N: usize> {
     pub len: u32,
     /// Pose fixes refused by the gate in a row (E9').
     pub rejections: u32,
+    /// The tick counter of the last accepted [`Estimator::update_at_ticks`].
+    pub ticks_prev: u32,
 }
 
 impl<T: Real, const N: usize> EstimatorState<T, N> {
@@ -213,6 +215,7 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
             head: 0,
             len: 0,
             rejections: 0,
+            ticks_prev: 0,
         }
     }
 
@@ -248,6 +251,7 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
         crc.update(&self.head.to_le_bytes());
         crc.update(&self.len.to_le_bytes());
         crc.update(&self.rejections.to_le_bytes());
+        crc.update(&self.ticks_prev.to_le_bytes());
         crc.finish()
     }
 
@@ -439,6 +443,30 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             return Err(EstimateError::IntervalTooLong);
         }
         Ok(())
+    }
+
+    /// One update timed by a free-running `u32` tick counter (a hardware timer) of
+    /// `period` seconds per tick: `dt = (ticks − ticks_prev mod 2³²) · period` since the
+    /// last *accepted* update (so the encoder increments and the interval always cover
+    /// the same span); `input.dt` is ignored. A counter that did not move, or moved back
+    /// (more than 2³¹ ticks), is [`EstimateError::IntervalNotPositive`].
+    pub fn update_at_ticks(
+        &mut self,
+        ticks: u32,
+        period: T,
+        input: &EstimatorInput<T>,
+    ) -> Result<EstimatorOutput<T>, EstimateError> {
+        let d = ticks.wrapping_sub(self.state.ticks_prev);
+        let dt = if self.state.steps == 0 {
+            T::zero()
+        } else if d == 0 || d > u32::MAX / 2 {
+            return Err(EstimateError::IntervalNotPositive);
+        } else {
+            c::<T>(f64::from(d)) * period
+        };
+        let out = self.update(&EstimatorInput { dt, ..*input })?;
+        self.state.ticks_prev = ticks;
+        Ok(out)
     }
 
     /// One update. On error nothing changes: the state is exactly what it was.
