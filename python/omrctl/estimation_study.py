@@ -78,6 +78,7 @@ def run(
     event: tuple[str, float, float] | None = None,
     seed: int = 0,
     controller: str = "recommended",
+    reference: Any = None,
     **changes: Any,
 ) -> dict[str, Any]:
     """One closed-loop MuJoCo run; ``sensing`` is ``"true"``, ``"fixes"`` or ``"none"``
@@ -95,7 +96,8 @@ def run(
         sens = EstimatedState(est, EncoderCounts(2048), RateGyro(0.005, 0.01, seed=seed + 1), fixes)
     ctrl = _controller(controller, case, model)
     noise = as_noise_model(sens, plant) if sens is not None else None
-    res = omrctl.simulate(ctrl, plant=plant, xi0=XI0, duration=seconds, noise=noise, progress=False)
+    ref = reference if reference is not None else omrctl.Circle()
+    res = omrctl.simulate(ctrl, reference=ref, plant=plant, xi0=XI0, duration=seconds, noise=noise, progress=False)
     m = res.metrics
     out: dict[str, Any] = {
         "held": bool(m.funnel_held),
@@ -143,16 +145,26 @@ def main(argv: list[str] | None = None) -> None:
         for ctrl, case in (("paper", 1), ("paper", 2), ("pid", 1)):
             for sensing in ("true", "fixes"):
                 show(f"{ctrl} case {case}, {sensing}", run(case, sensing, args.seconds, controller=ctrl))
+    scenarios = {
+        "Case 1 circle": (1, omrctl.Circle()),
+        "Case 2 circle": (2, omrctl.Circle()),
+        "figure-eight": (1, omrctl.FigureEight()),
+        "line + heading change": (1, omrctl.LineWithHeading()),
+    }
+    if only is None or "scenarios" in only:
+        for name, (case, ref) in list(scenarios.items())[2:]:
+            for sensing in ("true", "fixes"):
+                show(f"{name}, {sensing}", run(case, sensing, args.seconds, reference=ref))
     if only is None or "mc" in only:
         rng = np.random.default_rng(2026)
-        for case in (1, 2):
+        for name, (case, ref) in scenarios.items():
             held = 0
             for k in range(args.mc):
                 draw = rng.uniform(0.7, 1.3, 5)
-                r = run(case, "fixes", args.seconds, draw=draw, seed=10 + k)
+                r = run(case, "fixes", args.seconds, draw=draw, seed=10 + k, reference=ref)
                 held += r["held"]
-                show(f"case {case}, MC {k}, draw {np.round(draw, 3).tolist()}", r)
-            print(f"case {case}: funnel held in {held}/{args.mc} Monte Carlo runs", flush=True)
+                show(f"{name}, MC {k}, draw {np.round(draw, 3).tolist()}", r)
+            print(f"{name}: funnel held in {held}/{args.mc} Monte Carlo runs", flush=True)
     if only is None or "events" in only:
         for ev in (("stall", 5.0, 6.0), ("low_mu", 5.0, 6.0)):
             show(f"event {ev[0]}", run(1, "fixes", 10.0, event=ev))
