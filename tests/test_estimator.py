@@ -136,3 +136,41 @@ def test_a_consistent_fix_is_accepted_and_an_outlier_rejected() -> None:
     o = est.update(2e-3, [0, 0, 0], 0.0, pose_fix=(5.0, 0.0, 0.0, 0.0))
     assert o.fix_rejected and not o.fix_accepted and o.fix_distance > 16.27
     assert o.xi[0] < 0.01
+
+
+def test_a_bank_matches_single_estimators_row_by_row() -> None:
+    n = 3
+    bank = omrctl.EstimatorBank(n)
+    singles = [omrctl.Estimator() for _ in range(n)]
+    q = 2.0 * math.pi / 2048
+    for k in range(200):
+        t = k * 1e-3
+        counts = np.array([[math.floor((i + 1) * 3.0 * t / q), -math.floor(2.0 * t / q), i] for i in range(n)])
+        gyro = np.array([0.01 * i for i in range(n)])
+        fix = np.full((n, 4), np.nan)
+        if k % 20 == 0:
+            fix[1] = (0.0, 0.0, 0.0, 0.0)
+        out = bank.update(t, counts, gyro, u=np.ones((n, 3)), pose_fix=fix)
+        for i, e in enumerate(singles):
+            o = e.update(
+                t,
+                counts[i].tolist(),
+                float(gyro[i]),
+                u=[1.0, 1.0, 1.0],
+                pose_fix=(0.0, 0.0, 0.0, 0.0) if (i == 1 and k % 20 == 0) else None,
+            )
+            np.testing.assert_array_equal(out["xi"][i], o.xi)
+            np.testing.assert_array_equal(out["xi_dot"][i], o.xi_dot)
+            assert tuple(out["slipping"][i]) == o.slipping
+            assert out["fix_accepted"][i] == o.fix_accepted
+    assert not out["failed"].any() and out["errors"] == [None] * n
+    assert bank.snapshot(2) == singles[2].snapshot()
+    # A bad row fails alone and keeps its state; the others go on.
+    before = bank.snapshot(0)
+    gyro[0] = np.nan
+    out = bank.update(0.2, counts, gyro)
+    assert out["failed"].tolist() == [True, False, False]
+    assert "gyro_z" in out["errors"][0] and np.isnan(out["xi"][0]).all()
+    assert bank.snapshot(0) == before
+    with pytest.raises(TypeError, match="integers"):
+        bank.update(0.21, counts.astype(float), gyro)

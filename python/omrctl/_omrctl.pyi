@@ -18,6 +18,7 @@ __all__ = [
     "RobotModel",
     "Snapshot",
     "Estimator",
+    "EstimatorBank",
     "EstimatorError",
     "EstimatorOutput",
     "EstimatorParams",
@@ -656,3 +657,21 @@ class Estimator:
     def reset(self) -> None: ...
     @property
     def params(self) -> EstimatorParams: ...
+
+@final
+class EstimatorBank:
+    """N estimators updated in one call (outputs as (N, 3) / (N,) arrays in a dict)."""
+
+    def __new__(cls, n: int, params: EstimatorParams | None = None, model: RobotModel | None = None) -> EstimatorBank: ...
+    @property
+    def n(self) -> int: ...
+    def update(
+        self,
+        t: float,
+        counts: npt.ArrayLike,
+        gyro_z: npt.ArrayLike,
+        u: npt.ArrayLike | None = None,
+        pose_fix: npt.ArrayLike | None = None,
+    ) -> dict[str, Any]: ...
+    def snapshot(self, i: int) -> EstimatorSnapshot: ...
+    def restore(self, i: int, snapshot: EstimatorSnapshot) -> None: ...

@@ -435,3 +435,226 @@ impl PyEstimator {
         }
     }
 }
+
+/// A bank of N estimators (one robot each), updated in one call with the GIL released.
+///
+/// `EstimatorBank(n, params=None, model=None)`; `update(t, counts, gyro_z, u=None,
+/// pose_fix=None)` takes `counts` (N, 3) integers, `gyro_z` (N,), `u` (N, 3) or None and
+/// `pose_fix` (N, 4) rows `(x, y, theta, age)` with NaN rows for "no fix", or None. It
+/// returns a dict of the output table's fields as (N, 3) / (N,) arrays (NaN, False in the
+/// rows that failed), plus `failed` (N,) and `errors` (the message per failed row, else
+/// None). A failed row keeps its state.
+#[pyclass(module = "omrctl", name = "EstimatorBank")]
+pub struct PyEstimatorBank {
+    rows: Vec<DefaultEstimator<f64>>,
+    t_prev: Vec<Option<f64>>,
+}
+
+fn int_rows(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[u32; 3]>> {
+    let np = obj.py().import("numpy")?;
+    let a = np.call_method1("asarray", (obj,))?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if kind != "i" && kind != "u" {
+        return Err(PyTypeError::new_err(format!(
+            "input `counts` must be integers, got dtype kind '{kind}'"
+        )));
+    }
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if shape != [n, 3] {
+        return Err(EstimatorError::new_err(format!(
+            "input `counts` must have shape ({n}, 3), got {shape:?}"
+        )));
+    }
+    let m = a
+        .call_method1("astype", ("int64",))?
+        .call_method1("__mod__", (1u64 << 32,))?;
+    let flat: Vec<i64> = m.call_method0("ravel")?.call_method0("tolist")?.extract()?;
+    Ok(flat
+        .chunks_exact(3)
+        .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32])
+        .collect())
+}
+
+fn float_rows<const K: usize>(
+    obj: &Bound<'_, PyAny>,
+    n: usize,
+    what: &str,
+) -> PyResult<Vec<[f64; K]>> {
+    let np = obj.py().import("numpy")?;
+    let a = np.call_method1("asarray", (obj, "float64"))?;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    let want: Vec<usize> = if K == 1 { vec![n] } else { vec![n, K] };
+    if shape != want {
+        return Err(EstimatorError::new_err(format!(
+            "input `{what}` must have shape {want:?}, got {shape:?}"
+        )));
+    }
+    let flat: Vec<f64> = a.call_method0("ravel")?.call_method0("tolist")?.extract()?;
+    Ok(flat
+        .chunks_exact(K)
+        .map(|c| {
+            let mut r = [0.0; K];
+            r.copy_from_slice(c);
+            r
+        })
+        .collect())
+}
+
+/// Columns of the bank's result, by output kind.
+mod bank_column {
+    use super::*;
+    use numpy::ndarray::Array2;
+    use numpy::IntoPyArray;
+    pub fn vec3<'py>(
+        py: Python<'py>,
+        rows: &[Option<Vector3<f64>>],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        kinds::column::vec3(py, rows)
+    }
+    pub fn scalar<'py>(py: Python<'py>, rows: &[Option<f64>]) -> PyResult<Bound<'py, PyAny>> {
+        kinds::column::scalar(py, rows)
+    }
+    pub fn flag<'py>(py: Python<'py>, rows: &[Option<bool>]) -> PyResult<Bound<'py, PyAny>> {
+        kinds::column::flag(py, rows)
+    }
+    pub fn flag3<'py>(py: Python<'py>, rows: &[Option<[bool; 3]>]) -> PyResult<Bound<'py, PyAny>> {
+        let a = Array2::from_shape_fn((rows.len(), 3), |(i, j)| rows[i].is_some_and(|f| f[j]));
+        Ok(a.into_pyarray(py).into_any())
+    }
+}
+
+macro_rules! bank_result {
+    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
+        fn bank_result<'py>(
+            py: Python<'py>,
+            outs: &[Option<EstimatorOutput<f64>>],
+        ) -> PyResult<Bound<'py, PyDict>> {
+            let d = PyDict::new(py);
+            $(
+                let col: Vec<_> = outs.iter().map(|o| o.map(|o| o.$field)).collect();
+                d.set_item(stringify!($field), bank_column::$kind(py, &col)?)?;
+            )*
+            Ok(d)
+        }
+    };
+}
+omrctl_core::for_each_estimator_output!(bank_result);
+
+#[pymethods]
+impl PyEstimatorBank {
+    #[new]
+    #[pyo3(signature = (n, params = None, model = None))]
+    fn new(
+        n: usize,
+        params: Option<PyRef<'_, PyEstimatorParams>>,
+        model: Option<PyRef<'_, PyRobotModel>>,
+    ) -> PyResult<Self> {
+        if n == 0 {
+            return Err(PyValueError::new_err("EstimatorBank: n must be >= 1"));
+        }
+        let p = params.map(|p| p.p).unwrap_or_default();
+        let m = model.map(|m| m.m).unwrap_or_else(RobotModel::paper);
+        let e = DefaultEstimator::new(p, m).map_err(param_error)?;
+        Ok(Self {
+            rows: vec![e; n],
+            t_prev: vec![None; n],
+        })
+    }
+
+    /// The number of rows.
+    #[getter]
+    fn n(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// One update of every row at time `t`; see the class doc.
+    #[pyo3(signature = (t, counts, gyro_z, u = None, pose_fix = None))]
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+        counts: &Bound<'py, PyAny>,
+        gyro_z: &Bound<'py, PyAny>,
+        u: Option<&Bound<'py, PyAny>>,
+        pose_fix: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.rows.len();
+        let t = real_named(t, "t")?;
+        if !t.is_finite() {
+            return Err(EstimatorError::new_err(
+                "input `t` is not finite; state unchanged",
+            ));
+        }
+        let counts = int_rows(counts, n)?;
+        let gyro = float_rows::<1>(gyro_z, n, "gyro_z")?;
+        let u = u
+            .filter(|u| !u.is_none())
+            .map(|u| float_rows::<3>(u, n, "u"))
+            .transpose()?;
+        let fixes = pose_fix
+            .filter(|f| !f.is_none())
+            .map(|f| float_rows::<4>(f, n, "pose_fix"))
+            .transpose()?;
+        let rows = &mut self.rows;
+        let t_prev = &mut self.t_prev;
+        let results: Vec<Result<EstimatorOutput<f64>, EstimateError>> = py.detach(|| {
+            (0..n)
+                .map(|i| {
+                    let fix = fixes.as_ref().and_then(|f| {
+                        let r = f[i];
+                        (!r.iter().all(|x| x.is_nan())).then(|| PoseFix {
+                            xi: Vector3::new(r[0], r[1], r[2]),
+                            age: r[3],
+                        })
+                    });
+                    let input = EstimatorInput {
+                        dt: t_prev[i].map_or(0.0, |tp| t - tp),
+                        counts: counts[i],
+                        gyro_z: gyro[i][0],
+                        u: u.as_ref().map(|u| Vector3::new(u[i][0], u[i][1], u[i][2])),
+                        pose_fix: fix,
+                    };
+                    let r = rows[i].update(&input);
+                    if r.is_ok() {
+                        t_prev[i] = Some(t);
+                    }
+                    r
+                })
+                .collect()
+        });
+        let outs: Vec<Option<EstimatorOutput<f64>>> =
+            results.iter().map(|r| r.as_ref().ok().copied()).collect();
+        let d = bank_result(py, &outs)?;
+        let failed: Vec<Option<bool>> = results.iter().map(|r| Some(r.is_err())).collect();
+        d.set_item("failed", kinds::column::flag(py, &failed)?)?;
+        let errors: Vec<Option<String>> = results
+            .iter()
+            .map(|r| r.as_ref().err().map(|e| estimate_error(*e).to_string()))
+            .collect();
+        d.set_item("errors", errors)?;
+        Ok(d)
+    }
+
+    /// Row `i`'s state.
+    fn snapshot(&self, i: usize) -> PyResult<PyEstimatorSnapshot> {
+        let e = self
+            .rows
+            .get(i)
+            .ok_or_else(|| pyo3::exceptions::PyIndexError::new_err("row out of range"))?;
+        Ok(PyEstimatorSnapshot {
+            state: e.snapshot(),
+            t_prev: self.t_prev[i],
+        })
+    }
+
+    /// Replaces row `i`'s state; `ParamError` for an invalid one (state kept).
+    fn restore(&mut self, i: usize, snapshot: PyRef<'_, PyEstimatorSnapshot>) -> PyResult<()> {
+        let e = self
+            .rows
+            .get_mut(i)
+            .ok_or_else(|| pyo3::exceptions::PyIndexError::new_err("row out of range"))?;
+        e.restore(snapshot.state).map_err(param_error)?;
+        self.t_prev[i] = snapshot.t_prev;
+        Ok(())
+    }
+}

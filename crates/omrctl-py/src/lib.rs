@@ -39,7 +39,8 @@ mod _omrctl {
     use crate::errors::{ParamError, StepError};
     #[pymodule_export]
     use crate::estimator::{
-        EstimatorError, PyEstimator, PyEstimatorOutput, PyEstimatorParams, PyEstimatorSnapshot,
+        EstimatorError, PyEstimator, PyEstimatorBank, PyEstimatorOutput, PyEstimatorParams,
+        PyEstimatorSnapshot,
     };
     #[pymodule_export]
     use crate::model::PyRobotModel;
