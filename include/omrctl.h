@@ -98,6 +98,11 @@
 #define OMRCTL_PARAM_LIMIT 1e6
 
 /**
+ * 64-bit words of `omrctl_estimator`.
+ */
+#define OMRCTL_ESTIMATOR_WORDS 640
+
+/**
  * A function's result: `OMRCTL_OK` (0) or one of the `OMRCTL_ERR_*` codes.
  */
 typedef int32_t omrctl_status;
@@ -436,6 +441,219 @@ typedef struct {
 } omrctl_state;
 
 /**
+ * Every parameter of the estimator, named as in Rust and Python. Fill it with
+ * `omrctl_estimator_params_default`, change what you need, then call
+ * `omrctl_estimator_init`, which validates every field.
+ */
+typedef struct {
+  /**
+   * N > 0, encoder counts per wheel revolution (E6).
+   */
+  float counts_per_rev;
+  /**
+   * True: predict the velocity from the applied voltages through the model (E2); False: a random walk (E3).
+   */
+  bool model_predictor;
+  /**
+   * True: the gyro enters the update (E5); False: ignored.
+   */
+  bool use_gyro;
+  /**
+   * True: a wheel failing the gate (E7) is left out of the update; False: every wheel is used.
+   */
+  bool slip_detector;
+  /**
+   * True: a pose fix is fused at the sample it was measured (E10); False: as if measured now.
+   */
+  bool latency_compensation;
+  /**
+   * σ_a > 0 (m/s²/√Hz), acceleration error of the model predictor, body x and y (E4).
+   */
+  float accel_noise;
+  /**
+   * σ_α > 0 (rad/s²/√Hz), yaw-acceleration error of the model predictor (E4).
+   */
+  float yaw_accel_noise;
+  /**
+   * σ_a,free > 0 (m/s²/√Hz), acceleration of the random-walk prediction (E3).
+   */
+  float free_accel_noise;
+  /**
+   * σ_α,free > 0 (rad/s²/√Hz), yaw acceleration of the random-walk prediction (E3).
+   */
+  float free_yaw_accel_noise;
+  /**
+   * σ_ω >= 0 (rad/s), wheel-rate error beyond the quantisation (E6).
+   */
+  float wheel_rate_noise;
+  /**
+   * σ_g > 0 (rad/s), noise of one gyro sample (E5).
+   */
+  float gyro_noise;
+  /**
+   * σ_b >= 0 (rad/s/√s), random walk of the gyro bias (E4).
+   */
+  float gyro_bias_walk;
+  /**
+   * σ_b,0 > 0 (rad/s), prior standard deviation of the gyro bias (E1).
+   */
+  float gyro_bias_sigma_0;
+  /**
+   * σ_ν,0 > 0 (m/s, m/s, rad/s), prior standard deviation of the body velocity (E1).
+   */
+  float velocity_sigma_0[3];
+  /**
+   * ξ(0) (m, m, rad), the pose before any fix.
+   */
+  float pose_0[3];
+  /**
+   * σ_ξ,0 > 0 (m, m, rad), prior standard deviation of the pose (E1).
+   */
+  float pose_sigma_0[3];
+  /**
+   * q_ξ >= 0 (m/√s, m/√s, rad/√s), random walk of the dead-reckoned pose (E8).
+   */
+  float pose_walk[3];
+  /**
+   * σ_fix > 0 (m, m, rad), standard deviation of a pose fix (E9).
+   */
+  float fix_noise[3];
+  /**
+   * d²_max > 0, Mahalanobis gate of a pose fix (E9).
+   */
+  float fix_gate;
+  /**
+   * n_reset >= 0 (whole), refused fixes in a row after which the next resets the pose (E9'); 0: never.
+   */
+  float fix_reset_after;
+  /**
+   * g_w > 0, per-sample gate of a wheel's normalised innovation (E7).
+   */
+  float wheel_gate;
+  /**
+   * τ_s > 0 (s), time constant of the slip score (E7).
+   */
+  float slip_tau;
+  /**
+   * κ_s > 0, slip flag threshold of the score (E7).
+   */
+  float slip_threshold;
+  /**
+   * ω_max > 0 (rad/s), fastest plausible wheel; a faster encoder increment is rejected.
+   */
+  float omega_max;
+  /**
+   * dt_max > 0 (s), an update whose interval exceeds it is rejected.
+   */
+  float dt_max;
+} omrctl_estimator_params;
+
+/**
+ * Storage for one estimator, provided by the caller. Opaque; initialise it with
+ * `omrctl_estimator_init` before any other use.
+ */
+typedef struct {
+  uint64_t _opaque[OMRCTL_ESTIMATOR_WORDS];
+} omrctl_estimator;
+
+/**
+ * One sample of the robot's sensors.
+ */
+typedef struct {
+  /**
+   * A free-running counter read at the sample, in units of the `tick_period_s` given to
+   * `omrctl_estimator_init`; it may wrap around 2^32.
+   */
+  uint32_t ticks;
+  /**
+   * The three free-running encoder counters (they may wrap around 2^32).
+   */
+  uint32_t counts[3];
+  /**
+   * The z rate gyro (rad/s), bias included.
+   */
+  float gyro_z;
+  /**
+   * The wheel voltages applied over the last interval (V), read when `has_u`.
+   */
+  float u[3];
+  /**
+   * A pose fix `(x, y, theta)` (m, m, rad), read when `has_fix`.
+   */
+  float fix[3];
+  /**
+   * The fix's age (s), `>= 0`.
+   */
+  float fix_age;
+  /**
+   * `u` holds the applied voltages (for the model predictor).
+   */
+  bool has_u;
+  /**
+   * `fix` and `fix_age` hold a pose fix.
+   */
+  bool has_fix;
+} omrctl_estimator_input;
+
+/**
+ * What one `omrctl_estimator_update` estimated.
+ */
+typedef struct {
+  /**
+   * ξ̂ = (x, y, θ) (m, m, rad), θ unwrapped: the controller's xi.
+   */
+  float xi[3];
+  /**
+   * ξ̂̇ (m/s, m/s, rad/s), world frame: the controller's xi_dot.
+   */
+  float xi_dot[3];
+  /**
+   * ν̂ = Rᵀ(θ̂) ξ̂̇, the body-frame velocity (E2).
+   */
+  float nu[3];
+  /**
+   * Wheel rates the encoders measured over the interval (rad/s).
+   */
+  float wheel_speeds[3];
+  /**
+   * Per-wheel slip score, the low-passed normalised innovation (E7).
+   */
+  float slip[3];
+  /**
+   * Per-wheel slip flag: score above slip_threshold (E7).
+   */
+  bool slipping[3];
+  /**
+   * The gyro-bias estimate (rad/s).
+   */
+  float gyro_bias;
+  /**
+   * Standard deviation of ξ̂ (m, m, rad).
+   */
+  float xi_sigma[3];
+  /**
+   * True when a pose fix was given and fused (E9).
+   */
+  bool fix_accepted;
+  /**
+   * True when a pose fix was given and refused (gate or older than the horizon).
+   */
+  bool fix_rejected;
+  /**
+   * True when the fix reset the pose after fix_reset_after refusals in a row (E9').
+   */
+  bool fix_reset;
+  /**
+   * Squared Mahalanobis distance of the fix (0 without one).
+   */
+  float fix_distance;
+  /**
+   * Interval of this update (0 on the first).
+   */
+  float dt;
+} omrctl_estimator_output;
+
+/**
  * Success.
  */
 #define OMRCTL_OK 0
@@ -663,6 +881,34 @@ const char *omrctl_status_name(omrctl_status status);
  * struct sizes), else `OMRCTL_ERR_ABI`. Call it through `OMRCTL_ABI_CHECK()`.
  */
 omrctl_status omrctl_abi_check(uint32_t abi_version, size_t controller_size, size_t input_size, size_t output_size, size_t state_size, size_t params_size, size_t model_size);
+
+/**
+ * Fills `*params` with the estimator's defaults (docs/estimator.md §5). Returns
+ * `OMRCTL_OK` or `OMRCTL_ERR_NULL`.
+ */
+omrctl_status omrctl_estimator_params_default(omrctl_estimator_params *params);
+
+/**
+ * Initialises `est` with `params` and the robot `model` (its predictor and wheel
+ * geometry), timed by a counter of `tick_period_s` seconds per tick. Returns `OMRCTL_OK`,
+ * `OMRCTL_ERR_NULL` or `OMRCTL_ERR_PARAM` (then `est` is uninitialised).
+ */
+omrctl_status omrctl_estimator_init(omrctl_estimator *est, const omrctl_estimator_params *params, const omrctl_model *model, float tick_period_s);
+
+/**
+ * One update from `*input`; on `OMRCTL_OK` writes `*output`. Errors: `OMRCTL_ERR_NULL`,
+ * `OMRCTL_ERR_UNINITIALISED`, `OMRCTL_ERR_NON_FINITE`, `OMRCTL_ERR_PARAM` (an input out
+ * of range: an encoder jump beyond `omega_max`, a negative fix age, a fix beyond 1e6),
+ * `OMRCTL_ERR_TIME_NOT_INCREASING`, `OMRCTL_ERR_INTERVAL`, `OMRCTL_ERR_OVERFLOW`; the
+ * state is then unchanged and `*output` not written.
+ */
+omrctl_status omrctl_estimator_update(omrctl_estimator *est, const omrctl_estimator_input *input, omrctl_estimator_output *output);
+
+/**
+ * Back to the initial state (the next update is a first one). `OMRCTL_OK`,
+ * `OMRCTL_ERR_NULL` or `OMRCTL_ERR_UNINITIALISED`.
+ */
+omrctl_status omrctl_estimator_reset(omrctl_estimator *est);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -464,3 +464,85 @@ pub extern "C" fn omrctl_abi_check(
         OMRCTL_ERR_ABI
     }
 }
+
+/// The estimator's storage as its `EstSlot` (NULL/misaligned: `None`).
+///
+/// # Safety
+/// As for [`ref_mut`], with `e` pointing to a whole `omrctl_estimator`.
+unsafe fn est_slot<'a>(e: *mut omrctl_estimator) -> Option<&'a mut estimator::EstSlot> {
+    // SAFETY: `EstSlot` fits in `omrctl_estimator` with no stricter alignment (asserted in
+    // estimator.rs); every field but the `MaybeUninit` one is valid for any bits.
+    unsafe { ref_mut(e.cast::<estimator::EstSlot>()) }
+}
+
+/// Fills `*params` with the estimator's defaults (docs/estimator.md §5). Returns
+/// `OMRCTL_OK` or `OMRCTL_ERR_NULL`.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator_params_default(
+    params: *mut omrctl_estimator_params,
+) -> omrctl_status {
+    // SAFETY: the caller passes a params struct.
+    if unsafe { write(params, estimator::default_params()) } {
+        OMRCTL_OK
+    } else {
+        OMRCTL_ERR_NULL
+    }
+}
+
+/// Initialises `est` with `params` and the robot `model` (its predictor and wheel
+/// geometry), timed by a counter of `tick_period_s` seconds per tick. Returns `OMRCTL_OK`,
+/// `OMRCTL_ERR_NULL` or `OMRCTL_ERR_PARAM` (then `est` is uninitialised).
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator_init(
+    est: *mut omrctl_estimator,
+    params: *const omrctl_estimator_params,
+    model: *const omrctl_model,
+    tick_period_s: f32,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage, a params struct and a model.
+    let (Some(s), Some(p), Some(m)) = (unsafe { est_slot(est) }, unsafe { read(params) }, unsafe {
+        read(model)
+    }) else {
+        return OMRCTL_ERR_NULL;
+    };
+    s.init(&p, &m, tick_period_s)
+}
+
+/// One update from `*input`; on `OMRCTL_OK` writes `*output`. Errors: `OMRCTL_ERR_NULL`,
+/// `OMRCTL_ERR_UNINITIALISED`, `OMRCTL_ERR_NON_FINITE`, `OMRCTL_ERR_PARAM` (an input out
+/// of range: an encoder jump beyond `omega_max`, a negative fix age, a fix beyond 1e6),
+/// `OMRCTL_ERR_TIME_NOT_INCREASING`, `OMRCTL_ERR_INTERVAL`, `OMRCTL_ERR_OVERFLOW`; the
+/// state is then unchanged and `*output` not written.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator_update(
+    est: *mut omrctl_estimator,
+    input: *const omrctl_estimator_input,
+    output: *mut omrctl_estimator_output,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage, an input and an output.
+    let (Some(s), Some(i)) = (unsafe { est_slot(est) }, unsafe { read(input) }) else {
+        return OMRCTL_ERR_NULL;
+    };
+    if output.is_null() || !output.is_aligned() {
+        return OMRCTL_ERR_NULL;
+    }
+    match s.update(&i) {
+        Ok(o) => {
+            // SAFETY: checked non-NULL and aligned above; writable by the contract.
+            unsafe { write(output, o) };
+            OMRCTL_OK
+        }
+        Err(status) => status,
+    }
+}
+
+/// Back to the initial state (the next update is a first one). `OMRCTL_OK`,
+/// `OMRCTL_ERR_NULL` or `OMRCTL_ERR_UNINITIALISED`.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator_reset(est: *mut omrctl_estimator) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage.
+    match unsafe { est_slot(est) } {
+        Some(s) => s.reset(),
+        None => OMRCTL_ERR_NULL,
+    }
+}

@@ -21,9 +21,12 @@
 #![deny(unsafe_code)]
 #![allow(non_camel_case_types)]
 
+mod estimator;
+mod estimator_gen;
 mod ffi;
 mod params;
 
+pub use estimator::*;
 pub use ffi::*;
 pub use params::omrctl_params;
 

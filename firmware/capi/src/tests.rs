@@ -198,6 +198,54 @@ fn params_rs() -> String {
     s + "}\n"
 }
 
+macro_rules! est_param_table {
+    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
+        const EST_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc)),*];
+    };
+}
+omrctl_core::for_each_estimator_param!(est_param_table);
+
+macro_rules! est_output_table {
+    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
+        const EST_OUT_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc)),*];
+    };
+}
+omrctl_core::for_each_estimator_output!(est_output_table);
+
+fn est_c_kind(kind: &str) -> &'static str {
+    match kind {
+        "scalar" => "f32",
+        "vec3" => "[f32; 3]",
+        "flag" => "bool",
+        "flag3" => "[bool; 3]",
+        k => panic!("estimator kind {k} has no C type"),
+    }
+}
+
+/// `estimator_gen.rs` as the estimator's tables make it.
+fn estimator_gen_rs() -> String {
+    let mut s = String::from(
+        "//! `omrctl_estimator_params` and `omrctl_estimator_output`, generated from the core's\n\
+         //! tables (`for_each_estimator_param!`, `for_each_estimator_output!`) by the test\n\
+         //! `generated_sources_are_up_to_date` (`OMRCTL_BLESS=1`, see params.rs). Do not edit.\n\
+         \n\
+         /// Every parameter of the estimator, named as in Rust and Python. Fill it with\n\
+         /// `omrctl_estimator_params_default`, change what you need, then call\n\
+         /// `omrctl_estimator_init`, which validates every field.\n\
+         #[repr(C)]\n\
+         #[derive(Clone, Copy, Debug, PartialEq)]\n\
+         pub struct omrctl_estimator_params {\n",
+    );
+    for (name, kind, doc) in EST_TABLE {
+        s += &format!("    /// {doc}\n    pub {name}: {},\n", est_c_kind(kind));
+    }
+    s += "}\n\n/// What one `omrctl_estimator_update` estimated.\n#[repr(C)]\n#[derive(Clone, Copy, Debug, PartialEq)]\npub struct omrctl_estimator_output {\n";
+    for (name, kind, doc) in EST_OUT_TABLE {
+        s += &format!("    /// {doc}\n    pub {name}: {},\n", est_c_kind(kind));
+    }
+    s + "}\n"
+}
+
 fn header() -> Vec<u8> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let config = cbindgen::Config::from_file(dir.join("cbindgen.toml")).unwrap();
@@ -221,9 +269,17 @@ fn generated_sources_are_up_to_date() {
     );
     let bless = std::env::var_os("OMRCTL_BLESS").is_some();
     let params = params_rs();
+    let est_path = dir.join("src/estimator_gen.rs");
+    let est = estimator_gen_rs();
     if bless {
         std::fs::write(&params_path, &params).unwrap();
+        std::fs::write(&est_path, &est).unwrap();
     }
+    assert!(
+        std::fs::read_to_string(&est_path).unwrap_or_default() == est,
+        "firmware/capi/src/estimator_gen.rs is out of date with the estimator's tables: \
+         regenerate it with OMRCTL_BLESS=1 (see below)"
+    );
     assert!(
         std::fs::read_to_string(&params_path).unwrap_or_default() == params,
         "firmware/capi/src/params.rs is out of date with the core's table: regenerate it with\n  \
@@ -988,4 +1044,125 @@ fn abi_check_and_status_names() {
         size_of::<Slot>(),
         size_of::<omrctl_controller>()
     );
+}
+
+#[test]
+fn the_c_estimator_is_the_core_estimator() {
+    use omrctl_core::{DefaultEstimator, EstimatorInput, EstimatorParams, PoseFix, RobotModel};
+    let mut p = omrctl_estimator_params_default_value();
+    p.pose_0 = [0.1, 0.0, 0.0];
+    let mut m = model_paper_value();
+    let mut storage = Box::new(omrctl_estimator::zeroed());
+    let est: *mut omrctl_estimator = &mut *storage;
+    // SAFETY: valid pointers to live objects.
+    unsafe {
+        assert_eq!(omrctl_estimator_init(est, &p, &m, 1e-3), OMRCTL_OK);
+    }
+    let core_p = EstimatorParams::<f32> {
+        pose_0: nalgebra::Vector3::new(0.1, 0.0, 0.0),
+        ..Default::default()
+    };
+    let mut core = DefaultEstimator::<f32>::new(core_p, RobotModel::<f64>::paper().cast()).unwrap();
+    let mut out = omrctl_estimator_output_zero();
+    for k in 0..400u32 {
+        let input = omrctl_estimator_input {
+            ticks: (u32::MAX - 100).wrapping_add(k),
+            counts: [k * 2, 0u32.wrapping_sub(k), k / 3],
+            gyro_z: 0.01,
+            u: [1.0, -0.5, 0.25],
+            fix: [0.1, 0.0, 0.0],
+            fix_age: 0.02,
+            has_u: true,
+            has_fix: k % 20 == 0,
+        };
+        // SAFETY: valid pointers.
+        assert_eq!(
+            unsafe { omrctl_estimator_update(est, &input, &mut out) },
+            OMRCTL_OK
+        );
+        let o = core
+            .update_at_ticks(
+                input.ticks,
+                1e-3,
+                &EstimatorInput {
+                    dt: 0.0,
+                    counts: input.counts,
+                    gyro_z: 0.01,
+                    u: Some(nalgebra::Vector3::new(1.0, -0.5, 0.25)),
+                    pose_fix: input.has_fix.then_some(PoseFix {
+                        xi: nalgebra::Vector3::new(0.1, 0.0, 0.0),
+                        age: 0.02,
+                    }),
+                },
+            )
+            .unwrap();
+        assert_eq!(out.xi, [o.xi[0], o.xi[1], o.xi[2]]);
+        assert_eq!(out.xi_dot, [o.xi_dot[0], o.xi_dot[1], o.xi_dot[2]]);
+        assert_eq!(out.slipping, o.slipping);
+        assert_eq!(out.fix_accepted, o.fix_accepted);
+    }
+    // Errors leave the output unwritten and name the class of fault.
+    let bad = omrctl_estimator_input {
+        ticks: (u32::MAX - 100).wrapping_add(400),
+        gyro_z: f32::NAN,
+        ..Default::default()
+    };
+    let before = out;
+    // SAFETY: valid pointers, and NULLs.
+    unsafe {
+        assert_eq!(
+            omrctl_estimator_update(est, &bad, &mut out),
+            OMRCTL_ERR_NON_FINITE
+        );
+        assert_eq!(out, before);
+        assert_eq!(
+            omrctl_estimator_update(core::ptr::null_mut(), &bad, &mut out),
+            OMRCTL_ERR_NULL
+        );
+        assert_eq!(omrctl_estimator_reset(est), OMRCTL_OK);
+        p.gyro_noise = -1.0;
+        assert_eq!(omrctl_estimator_init(est, &p, &m, 1e-3), OMRCTL_ERR_PARAM);
+        assert_eq!(
+            omrctl_estimator_update(est, &bad, &mut out),
+            OMRCTL_ERR_UNINITIALISED
+        );
+        m.m = -1.0;
+        assert_eq!(omrctl_estimator_init(est, &p, &m, 1e-3), OMRCTL_ERR_PARAM);
+    }
+}
+
+fn omrctl_estimator_params_default_value() -> omrctl_estimator_params {
+    let mut p = core::mem::MaybeUninit::<omrctl_estimator_params>::uninit();
+    // SAFETY: a valid pointer; the function writes the whole struct on OMRCTL_OK.
+    unsafe {
+        assert_eq!(omrctl_estimator_params_default(p.as_mut_ptr()), OMRCTL_OK);
+        p.assume_init()
+    }
+}
+
+fn model_paper_value() -> omrctl_model {
+    let mut m = core::mem::MaybeUninit::<omrctl_model>::uninit();
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(omrctl_model_paper(m.as_mut_ptr()), OMRCTL_OK);
+        m.assume_init()
+    }
+}
+
+fn omrctl_estimator_output_zero() -> omrctl_estimator_output {
+    omrctl_estimator_output {
+        xi: [0.0; 3],
+        xi_dot: [0.0; 3],
+        nu: [0.0; 3],
+        wheel_speeds: [0.0; 3],
+        slip: [0.0; 3],
+        slipping: [false; 3],
+        gyro_bias: 0.0,
+        xi_sigma: [0.0; 3],
+        fix_accepted: false,
+        fix_rejected: false,
+        fix_reset: false,
+        fix_distance: 0.0,
+        dt: 0.0,
+    }
 }
