@@ -527,6 +527,10 @@ typedef struct {
    */
   float fix_reset_after;
   /**
+   * τ_o >= 0 (s), time constant with which a fix's correction reaches the output pose (E11); 0: at once.
+   */
+  float output_tau;
+  /**
    * g_w > 0, per-sample gate of a wheel's normalised innovation (E7).
    */
   float wheel_gate;

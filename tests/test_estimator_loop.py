@@ -55,3 +55,9 @@ def test_latency_compensation_ablation() -> None:
     e_off = max(abs(x) for x in off["tail_max_e"][:2])
     assert e_on < 0.004
     assert e_off > 1.5 * e_on
+
+
+def test_output_lag_ablation() -> None:
+    on, off = _run("fixes"), _run("fixes", output_tau=0.0)
+    assert on["tail_chatter"] < 0.75 * off["tail_chatter"]
+    assert max(on["tail_max_e"][:2]) < 0.75 * max(off["tail_max_e"][:2])

@@ -491,6 +491,7 @@ class EstimatorParams:
         fix_noise: float | npt.ArrayLike = ...,
         fix_gate: float = ...,
         fix_reset_after: float = ...,
+        output_tau: float = ...,
         wheel_gate: float = ...,
         slip_tau: float = ...,
         slip_threshold: float = ...,
@@ -557,6 +558,9 @@ class EstimatorParams:
     @property
     def fix_reset_after(self) -> float:
         """n_reset >= 0 (whole), refused fixes in a row after which the next resets the pose (E9'); 0: never."""
+    @property
+    def output_tau(self) -> float:
+        """τ_o >= 0 (s), time constant with which a fix's correction reaches the output pose (E11); 0: at once."""
     @property
     def wheel_gate(self) -> float:
         """g_w > 0, per-sample gate of a wheel's normalised innovation (E7)."""

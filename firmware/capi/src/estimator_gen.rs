@@ -48,6 +48,8 @@ pub struct omrctl_estimator_params {
     pub fix_gate: f32,
     /// n_reset >= 0 (whole), refused fixes in a row after which the next resets the pose (E9'); 0: never.
     pub fix_reset_after: f32,
+    /// τ_o >= 0 (s), time constant with which a fix's correction reaches the output pose (E11); 0: at once.
+    pub output_tau: f32,
     /// g_w > 0, per-sample gate of a wheel's normalised innovation (E7).
     pub wheel_gate: f32,
     /// τ_s > 0 (s), time constant of the slip score (E7).

@@ -52,7 +52,8 @@ pub struct EstimatorInput<T> {
 /// What one update estimated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimatorOutput<T> {
-    /// ξ̂ = (x, y, θ) (m, m, rad), θ unwrapped: the controller's `xi`.
+    /// ξ̂ = (x, y, θ) (m, m, rad), θ unwrapped: the controller's `xi` (the filter's pose
+    /// with the fixes' corrections passed through the lag of (E11)).
     pub xi: Vector3<T>,
     /// ξ̂̇ (m/s, m/s, rad/s) in the world frame: the controller's `xi_dot`.
     pub xi_dot: Vector3<T>,
@@ -196,6 +197,9 @@ pub struct EstimatorState<T, const N: usize> {
     pub rejections: u32,
     /// The tick counter of the last accepted [`Estimator::update_at_ticks`].
     pub ticks_prev: u32,
+    /// The part of the fixes' corrections not yet passed to the output pose (E11): the
+    /// output is `pose + offset`.
+    pub offset: Vector3<T>,
 }
 
 impl<T: Real, const N: usize> EstimatorState<T, N> {
@@ -216,6 +220,7 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
             len: 0,
             rejections: 0,
             ticks_prev: 0,
+            offset: Vector3::zeros(),
         }
     }
 
@@ -238,6 +243,7 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
         add(self.pose.as_slice());
         add(self.p_pose.as_slice());
         add(self.score.as_slice());
+        add(self.offset.as_slice());
         for e in &self.history {
             add(e);
         }
@@ -262,6 +268,7 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
             && fin(self.pose.as_slice())
             && fin(self.p_pose.as_slice())
             && fin(self.score.as_slice())
+            && fin(self.offset.as_slice())
             && self.history.iter().all(|e| fin(e)))
         {
             return Err(ParamError::new("state", "must be finite"));
@@ -497,7 +504,11 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         if !(fin(&s.x) && s.p.iter().all(|r| fin(r))) {
             return Err(EstimateError::Overflow { field: "nu" });
         }
-        if !(fin(s.pose.as_slice()) && fin(s.p_pose.as_slice()) && fin(s.score.as_slice())) {
+        if !(fin(s.pose.as_slice())
+            && fin(s.p_pose.as_slice())
+            && fin(s.score.as_slice())
+            && fin(s.offset.as_slice()))
+        {
             return Err(EstimateError::Overflow { field: "xi" });
         }
         // Commit: the small state, then this sample into the history.
@@ -522,6 +533,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.state.pose = s.pose;
         self.state.p_pose = s.p_pose;
         self.state.score = s.score;
+        self.state.offset = s.offset;
         self.state.slipping = s.slipping;
         self.state.counts_prev = s.counts_prev;
         self.state.steps = s.steps;
@@ -653,6 +665,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             pw[2] * pw[2] * dt + s.p[2][2] * dt * dt,
         );
         s.p_pose = fp * s.p_pose * fp.transpose() + Matrix3::from_diagonal(&qp);
+        // (E11): the output's lag behind the fixes' corrections decays.
+        let keep = p.output_tau / (p.output_tau + dt);
+        s.offset *= keep;
     }
 
     /// (E9)–(E10): fuse `fix` at the stored sample nearest its time, then carry the
@@ -755,6 +770,12 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut pose = self.state.pose;
         let mut cov = self.state.p_pose;
         correct(&mut pose, &mut cov);
+        if self.params.output_tau > T::zero() {
+            let off = self.state.offset - (pose - self.state.pose);
+            if off.iter().all(|v| v.is_finite()) {
+                self.state.offset = off;
+            }
+        }
         self.state.pose = pose;
         self.state.p_pose = cov;
         self.state.rejections = 0;
@@ -771,7 +792,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let (vx, vy) = rotate(s.pose[2], s.x[0], s.x[1]);
         let sd = |v: T| if v > T::zero() { v.sqrt() } else { T::zero() };
         EstimatorOutput {
-            xi: s.pose,
+            xi: s.pose + s.offset,
             xi_dot: Vector3::new(vx, vy, s.x[2]),
             nu: Vector3::new(s.x[0], s.x[1], s.x[2]),
             wheel_speeds: *z,

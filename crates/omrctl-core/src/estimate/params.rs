@@ -58,6 +58,10 @@ pub struct EstimatorParams<T> {
     /// n_reset: after this many fixes in a row refused by the gate, the next one resets
     /// the pose to the fix (E9'); 0 never resets. Default 10 (0.2 s at 50 Hz).
     pub fix_reset_after: T,
+    /// τ_o (s): a fix's correction reaches the output pose through a first-order lag of
+    /// this time constant (E11), so the controller sees no step at each fix; 0: at once.
+    /// Default 0.5.
+    pub output_tau: T,
     /// g_w: a wheel whose normalised innovation exceeds it in one sample is left out of
     /// that sample's update (E7). Default 4 (the quantisation alone stays below √6).
     pub wheel_gate: T,
@@ -97,6 +101,7 @@ macro_rules! for_each_estimator_param {
             fix_noise: vec3 = "σ_fix > 0 (m, m, rad), standard deviation of a pose fix (E9).",
             fix_gate: scalar = "d²_max > 0, Mahalanobis gate of a pose fix (E9).",
             fix_reset_after: scalar = "n_reset >= 0 (whole), refused fixes in a row after which the next resets the pose (E9'); 0: never.",
+            output_tau: scalar = "τ_o >= 0 (s), time constant with which a fix's correction reaches the output pose (E11); 0: at once.",
             wheel_gate: scalar = "g_w > 0, per-sample gate of a wheel's normalised innovation (E7).",
             slip_tau: scalar = "τ_s > 0 (s), time constant of the slip score (E7).",
             slip_threshold: scalar = "κ_s > 0, slip flag threshold of the score (E7).",
@@ -139,6 +144,7 @@ impl<T: Real> Default for EstimatorParams<T> {
             fix_noise: Vector3::repeat(c(0.002)),
             fix_gate: c(16.27),
             fix_reset_after: c(10.0),
+            output_tau: c(0.5),
             wheel_gate: c(4.0),
             slip_tau: c(0.004),
             slip_threshold: c(1.5),
@@ -188,6 +194,7 @@ impl<T: Real> EstimatorParams<T> {
         }
         check::positive(self.fix_gate, "fix_gate")?;
         check::non_negative(self.fix_reset_after, "fix_reset_after")?;
+        check::non_negative(self.output_tau, "output_tau")?;
         if self.fix_reset_after.fract() != T::zero() {
             return Err(ParamError::new("fix_reset_after", "must be a whole number"));
         }
@@ -222,6 +229,7 @@ impl<T: Real> EstimatorParams<T> {
             fix_noise: self.fix_noise.cast(),
             fix_gate: s(self.fix_gate),
             fix_reset_after: s(self.fix_reset_after),
+            output_tau: s(self.output_tau),
             wheel_gate: s(self.wheel_gate),
             slip_tau: s(self.slip_tau),
             slip_threshold: s(self.slip_threshold),
