@@ -132,8 +132,14 @@ def test_a_consistent_fix_is_accepted_and_an_outlier_rejected() -> None:
     est = omrctl.Estimator()
     est.update(0.0, [0, 0, 0], 0.0)
     o = est.update(1e-3, [0, 0, 0], 0.0, pose_fix=((0.001, 0.0, 0.0), 0.0))
-    assert o.fix_accepted and not o.fix_rejected and o.xi[0] > 0.0
-    o = est.update(2e-3, [0, 0, 0], 0.0, pose_fix=(5.0, 0.0, 0.0, 0.0))
+    # The filter's pose takes the correction at once; the output through the lag (E11).
+    assert o.fix_accepted and not o.fix_rejected and o.xi[0] == 0.0
+    moved = float(est.snapshot().xi[0])
+    assert moved > 0.0
+    for k in range(200):
+        o = est.update(2e-3 + 0.01 * k, [0, 0, 0], 0.0)
+    assert 0.9 * moved < o.xi[0] <= moved
+    o = est.update(2e-3 + 0.01 * 200, [0, 0, 0], 0.0, pose_fix=(5.0, 0.0, 0.0, 0.0))
     assert o.fix_rejected and not o.fix_accepted and o.fix_distance > 16.27
     assert o.xi[0] < 0.01
 

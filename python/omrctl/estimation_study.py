@@ -28,8 +28,9 @@ __all__ = ["Event", "run", "main"]
 
 
 class Event(LastVoltage):
-    """A MuJoCo row with a slip event over ``[t0, t1)``: ``"stall"`` locks wheel
-    ``wheel`` (a joint friction of 50 N m), ``"low_mu"`` drops the floor's friction to
+    """A MuJoCo row with a slip event over ``[t0, t1)``: ``"stall"`` brakes wheel
+    ``wheel`` (0-based, as the counters; a joint damping of 100 N m s/rad, which MuJoCo's Euler step integrates
+    implicitly, so the wheel all but stops), ``"low_mu"`` drops the floor's friction to
     ``mu`` (a low-friction patch met in time rather than in space)."""
 
     def __init__(self, single: Any, kind: str, t0: float, t1: float, wheel: int = 1, mu: float = 0.1) -> None:
@@ -37,15 +38,15 @@ class Event(LastVoltage):
         self.kind, self.t0, self.t1, self.wheel, self.mu = kind, t0, t1, wheel, mu
         m = single.bank.model(single.row)
         self._m = m
-        self._dof = int(m.joint(f"wheel{wheel}").dofadr[0])
+        self._dof = int(m.joint(f"wheel{wheel + 1}").dofadr[0])  # joints wheel1..wheel3
         self._floor = int(m.geom("floor").id)
-        self._fl0 = float(m.dof_frictionloss[self._dof])
+        self._damp0 = float(m.dof_damping[self._dof])
         self._mu0 = float(m.geom_friction[self._floor, 0])
 
     def advance(self, u: Any, dt: float) -> None:
         on = self.t0 <= float(self.t) < self.t1
         if self.kind == "stall":
-            self._m.dof_frictionloss[self._dof] = 50.0 if on else self._fl0
+            self._m.dof_damping[self._dof] = 100.0 if on else self._damp0
         else:
             self._m.geom_friction[self._floor, 0] = self.mu if on else self._mu0
         super().advance(u, dt)
