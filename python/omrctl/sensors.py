@@ -1,4 +1,5 @@
-"""What the controller is told about the robot: sensor models behind one hook.
+"""What the controller is told about the robot: every sensor model, behind one hook
+(the closed loop's ``sensor=``; :mod:`omrctl.sim.hooks` re-exports them).
 
 A sensor is called as ``sensor(t, plant) -> (xi_m, xi_dot_m)`` (also ``sensor.measure(t,
 plant)``) at the control instant t, on any plant with ``xi`` and ``xi_dot``
@@ -17,6 +18,16 @@ first call, after :meth:`reset`, or when t goes backwards.
   kinematics ``xi_dot = r H^-1(theta) omega`` (Algorithm 1, line 4; (7)) from the encoders,
   heading from the gyro, position integrated (dead reckoning) or taken from the truth.
 * :class:`Delayed` -- any sensor, a fixed number of samples late.
+* :class:`Noisy` -- a noise model (:class:`omrctl.plant.SensorNoise`, :class:`RowNoise`)
+  applied to what an inner sensor gives (default :class:`PlantState`, the plant's values
+  in its own form); :class:`Held` -- a sensor frozen over a time window.
+
+Raw signals, for an on-board estimator (:class:`omrctl.estimation.EstimatedState`):
+
+* :class:`EncoderCounts` -- the three wrapping encoder counters, from the actual wheel
+  angles (a spinning or stalled wheel shows).
+* :class:`RateGyro` -- the z rate with white noise, a bias and a scale error.
+* :class:`PoseFixes` -- absolute pose fixes at a rate, with latency, noise and dropouts.
 
 They compose: ``Delayed(1, EncoderOdometry(gyro=Gyro(bias=0.002)))``.
 """
@@ -25,7 +36,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -35,9 +46,17 @@ from .plant import DelayLine, PlantParams, Vec3, velocity_from_wheel_speeds
 
 __all__ = [
     "Delayed",
+    "EncoderCounts",
     "EncoderOdometry",
     "Gyro",
+    "Held",
     "Measurement",
+    "NoiseModel",
+    "Noisy",
+    "PlantState",
+    "PoseFixes",
+    "RateGyro",
+    "RowNoise",
     "Sensor",
     "TrueState",
     "WheelEncoders",
@@ -107,6 +126,9 @@ class TrueState(_Measures):
 
     def reset(self) -> None:
         """Nothing to forget."""
+
+    def __repr__(self) -> str:
+        return "TrueState()"
 
 
 class _Clocked:
@@ -323,6 +345,181 @@ class Delayed(_Measures):
         self._t = float(t)
         xi_m, xd_m = self.inner(t, plant)
         return self._line.push((np.array(xi_m, dtype=np.float64), np.array(xd_m, dtype=np.float64)))
+
+
+class EncoderCounts:
+    """Three wrapping incremental counters of row ``row``: ``floor(angle / q) mod 2^32``,
+    ``q = 2 pi / counts_per_rev``, from the plant's ``wheel_angles()`` (MuJoCo: the wheel
+    joints; else ``wheel_speeds()`` integrated as :class:`WheelEncoders` does).  ``offset`` starts the
+    counters anywhere in their range (a counter near its wrap tests the wrap handling)."""
+
+    def __init__(self, counts_per_rev: int = 2048, offset: int = 0, row: int = 0) -> None:
+        if isinstance(counts_per_rev, bool) or int(counts_per_rev) != counts_per_rev or counts_per_rev < 1:
+            raise ValueError(f"counts_per_rev must be a positive integer, got {counts_per_rev!r}")
+        self.counts_per_rev = int(counts_per_rev)
+        self.quantum = 2.0 * math.pi / self.counts_per_rev
+        self.offset = int(offset)
+        self.row = int(row)
+        self._angles = WheelEncoders(self.counts_per_rev)
+
+    def reset(self) -> None:
+        """Start the angle integration afresh."""
+        self._angles.reset()
+
+    def read(self, t: float, plant: Any) -> tuple[int, int, int]:
+        """The counters at time t."""
+        enc = self._angles
+        a = enc._true_angle(enc._tick(t), plant)[self.row]
+        c = [(math.floor(float(x) / self.quantum) + self.offset) % (1 << 32) for x in a]
+        return c[0], c[1], c[2]
+
+
+class RateGyro:
+    """A z rate gyro on row ``row``: ``(1 + scale) theta_dot + bias + sigma n``, n standard
+    normal and independent per sample.
+
+    Args:
+        sigma: standard deviation of one sample [rad/s].
+        bias: constant bias [rad/s].
+        scale: scale-factor error [-].
+        seed: random seed or generator.
+    """
+
+    def __init__(
+        self,
+        sigma: float = 0.005,
+        bias: float = 0.01,
+        scale: float = 0.0,
+        seed: int | np.random.Generator | None = None,
+        row: int = 0,
+    ) -> None:
+        self.sigma = _nonnegative("sigma", sigma)
+        if not (math.isfinite(bias) and math.isfinite(scale)):
+            raise ValueError(f"bias and scale must be finite, got {bias!r}, {scale!r}")
+        self.bias = float(bias)
+        self.scale = float(scale)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.row = int(row)
+
+    def read(self, plant: Any) -> float:
+        """One reading now."""
+        rate = float(_rows(plant.xi_dot)[self.row, 2])
+        return (1.0 + self.scale) * rate + self.bias + self.sigma * float(self._rng.standard_normal())
+
+
+class PoseFixes:
+    """Absolute pose fixes of row ``row`` (a camera, lidar or motion capture): every
+    ``1 / rate_hz`` seconds one fix of the pose ``latency`` seconds earlier (the sample
+    nearest that instant), with white noise ``sigma = (x, y, theta)`` and each fix lost
+    with probability ``dropout``.  :meth:`read` gives ``((x, y, theta), age)`` or None."""
+
+    def __init__(
+        self,
+        rate_hz: float = 50.0,
+        latency: float = 0.02,
+        sigma: tuple[float, float, float] = (0.002, 0.002, 0.002),
+        dropout: float = 0.0,
+        seed: int | np.random.Generator | None = None,
+        row: int = 0,
+    ) -> None:
+        self.period = 1.0 / _positive("rate_hz", rate_hz)
+        self.latency = _nonnegative("latency", latency)
+        self.sigma = np.array([_nonnegative("sigma", s) for s in sigma])
+        if not 0.0 <= dropout <= 1.0:
+            raise ValueError(f"dropout must lie in [0, 1], got {dropout!r}")
+        self.dropout = float(dropout)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.row = int(row)
+        self._past: deque[tuple[float, FloatArray]] = deque()
+        self._next = 0.0
+
+    def read(self, t: float, plant: Any) -> tuple[FloatArray, float] | None:
+        """The fix that arrives at t, if any."""
+        t = float(t)
+        self._past.append((t, _rows(plant.xi)[self.row].copy()))
+        while len(self._past) > 1 and self._past[1][0] <= t - self.latency:
+            self._past.popleft()
+        if t + 1e-12 < self._next:
+            return None
+        self._next = max(self._next + self.period, t)
+        if self._rng.random() < self.dropout:
+            return None
+        t_m, xi = self._past[0]
+        return xi + self.sigma * self._rng.standard_normal(3), t - t_m
+
+
+NoiseModel = Callable[[Any, Any], tuple[Any, Any]]
+"""``noise(xi, xi_dot) -> (xi_measured, xi_dot_measured)``, e.g.
+:class:`omrctl.plant.SensorNoise` or :class:`omrctl.plant.WheelSpeedNoise` (3-vectors),
+:class:`RowNoise` (rows)."""
+
+
+class PlantState:
+    """The plant's ``xi`` and ``xi_dot`` exactly as the plant gives them (tuples from the
+    scalar plant, arrays of rows from a bank): the inner sensor of :class:`Noisy`, so that
+    a noise model sees the plant's own form; :class:`TrueState` copies into arrays."""
+
+    def __call__(self, t: float, plant: Any) -> Any:
+        return plant.xi, plant.xi_dot
+
+    def __repr__(self) -> str:
+        return "PlantState()"
+
+
+_PLANT = PlantState()
+
+
+class Noisy:
+    """``noise`` applied to what ``inner`` measures (default: the plant's state as it
+    gives it)."""
+
+    def __init__(self, noise: NoiseModel, inner: Sensor = _PLANT) -> None:
+        self.noise = noise
+        self.inner = inner
+
+    def __call__(self, t: float, plant: Any) -> Any:
+        xi, xi_dot = self.inner(t, plant)
+        return self.noise(xi, xi_dot)
+
+
+class Held:
+    """What ``inner`` measured at the start of ``[start, start + length)``, repeated over
+    that window (a sensor that returns a stale value); outside it, ``inner``."""
+
+    def __init__(self, start: float, length: float, inner: Sensor = _PLANT) -> None:
+        self.start = float(start)
+        self.length = float(length)
+        self.inner = inner
+        self._held: Any = None
+
+    def __call__(self, t: float, plant: Any) -> Any:
+        m = self.inner(t, plant)
+        if self.start <= t < self.start + self.length:
+            if self._held is None:
+                self._held = m
+            return self._held
+        return m
+
+
+class RowNoise:
+    """White measurement noise on rows, one draw per run index shared by ``groups``
+    blocks of ``runs`` rows (so that every controller of a batch sees the same noise).
+
+    ``sigma`` holds the six standard deviations of (xi, xi_dot); the generator is seeded
+    with ``seed`` (a sequence of ints, see :func:`numpy.random.default_rng`).
+    """
+
+    def __init__(self, sigma: Sequence[float], runs: int, groups: int, seed: Sequence[int]) -> None:
+        self.sigma = np.asarray(sigma, dtype=np.float64)
+        if self.sigma.shape != (6,):
+            raise ValueError(f"RowNoise: sigma must have 6 entries, got {self.sigma.shape}")
+        self.runs = int(runs)
+        self.groups = int(groups)
+        self.rng = np.random.default_rng(list(seed))
+
+    def __call__(self, xi: FloatArray, xi_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        d = np.tile(self.rng.standard_normal((self.runs, 6)) * self.sigma, (self.groups, 1))
+        return xi + d[:, :3], xi_dot + d[:, 3:]
 
 
 def as_noise_model(sensor: Sensor, plant: Any, row: int = 0) -> Callable[[Vec3, Vec3], tuple[Vec3, Vec3]]:

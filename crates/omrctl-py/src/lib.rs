@@ -29,6 +29,7 @@ pub mod bank;
 pub mod controller;
 pub mod convert;
 pub mod errors;
+pub mod estimator;
 pub mod kinds;
 pub mod model;
 pub mod params;
@@ -49,6 +50,11 @@ mod _omrctl {
     use crate::controller::{PyController, PyOutput};
     #[pymodule_export]
     use crate::errors::{ConcurrentUseError, ParamError, StepError};
+    #[pymodule_export]
+    use crate::estimator::{
+        EstimatorError, PyEstimator, PyEstimatorBank, PyEstimatorOutput, PyEstimatorParams,
+        PyEstimatorSnapshot,
+    };
     #[pymodule_export]
     use crate::model::PyRobotModel;
     #[pymodule_export]
