@@ -36,7 +36,11 @@ def test_a_bank_stepped_from_two_threads_raises_concurrent_use_error() -> None:
         for k in range(1, 200):
             if done.is_set():
                 return
-            bank.step(*bank_args(k * 1e-3))
+            try:
+                bank.step(*bank_args(k * 1e-3))
+            except omrctl.ConcurrentUseError as exc:  # the overlap, seen from this side
+                errors.append(exc)
+                return
 
     th = threading.Thread(target=stepper)
     th.start()
@@ -57,6 +61,8 @@ def test_a_bank_stepped_from_two_threads_raises_concurrent_use_error() -> None:
     finally:
         done.set()
         th.join()
+    # Whichever call came second saw the overlap (either thread can be the one).
+    seen = seen or next((e for e in errors if isinstance(e, omrctl.ConcurrentUseError)), None)
     assert seen is not None, "no overlapping call was seen"
     assert "thread" in str(seen) and "ControllerBank" in str(seen)
 

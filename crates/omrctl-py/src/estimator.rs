@@ -3,12 +3,14 @@
 //! core's tables `for_each_estimator_param!` and `for_each_estimator_output!` through the
 //! same `kinds` modules as the controller's. Runs in `f64`.
 
-use crate::convert::{real_named, vec_from_py, vec_to_py};
+use crate::convert::{integer, real, real_array, signed_integer, try_vec, vec_from_py, vec_to_py};
 use crate::errors::param_error;
+use crate::errors::{exclusive, shared};
 use crate::kinds;
 use crate::model::PyRobotModel;
 use nalgebra::Vector3;
 use numpy::PyArray1;
+use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use omrctl_core::estimate::DEFAULT_HORIZON;
 use omrctl_core::{
     DefaultEstimator, EstimateError, EstimatorInput, EstimatorOutput, EstimatorParams,
@@ -292,20 +294,13 @@ pub struct PyEstimator {
     t_prev: Option<f64>,
 }
 
-/// A counter as Python gives it (any integer, e.g. a numpy int64), reduced modulo 2³².
+/// A counter as Python gives it (any integer, e.g. a numpy int64, negative too), reduced
+/// modulo 2³² (the core's wrapping counters).
 fn counter(item: &Bound<'_, PyAny>, i: usize) -> PyResult<u32> {
-    if item.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(PyTypeError::new_err(format!(
-            "input `counts[{i}]` must be an integer, got bool"
-        )));
-    }
-    let ix = item.call_method0("__index__").map_err(|_| {
-        PyTypeError::new_err(format!(
-            "input `counts[{i}]` must be an integer, got {}",
-            kinds::type_name(item)
-        ))
-    })?;
-    ix.rem(1u64 << 32)?.extract::<u32>()
+    let what = format!("input `counts[{i}]`");
+    let v = signed_integer(item, &what, i128::from(i64::MIN), i128::from(u64::MAX))?;
+    u32::try_from(v.rem_euclid(1i128 << 32))
+        .map_err(|_| PyValueError::new_err(format!("{what} is out of range")))
 }
 
 fn counts_of(obj: &Bound<'_, PyAny>) -> PyResult<[u32; 3]> {
@@ -332,17 +327,17 @@ fn pose_fix_of(obj: &Bound<'_, PyAny>) -> PyResult<PoseFix<f64>> {
     match n {
         2 => Ok(PoseFix {
             xi: vec_from_py::<f64, 3>(&obj.get_item(0)?, "input `pose_fix.xi`", false)?,
-            age: real_named(&obj.get_item(1)?, "pose_fix.age")?,
+            age: real(&obj.get_item(1)?, "input `pose_fix.age`")?,
         }),
         4 => {
-            let f = |i: usize, name: &str| real_named(&obj.get_item(i)?, name);
+            let f = |i: usize, name: &str| real(&obj.get_item(i)?, name);
             Ok(PoseFix {
                 xi: Vector3::new(
-                    f(0, "pose_fix.xi[0]")?,
-                    f(1, "pose_fix.xi[1]")?,
-                    f(2, "pose_fix.xi[2]")?,
+                    f(0, "input `pose_fix.xi[0]`")?,
+                    f(1, "input `pose_fix.xi[1]`")?,
+                    f(2, "input `pose_fix.xi[2]`")?,
                 ),
-                age: f(3, "pose_fix.age")?,
+                age: f(3, "input `pose_fix.age`")?,
             })
         }
         _ => Err(bad()),
@@ -379,7 +374,7 @@ impl PyEstimator {
         u: Option<&Bound<'_, PyAny>>,
         pose_fix: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyEstimatorOutput> {
-        let t = real_named(t, "t")?;
+        let t = real(t, "input `t`")?;
         if !t.is_finite() {
             return Err(EstimatorError::new_err(
                 "input `t` is not finite; state unchanged",
@@ -392,7 +387,7 @@ impl PyEstimator {
         let input = EstimatorInput {
             dt,
             counts: counts_of(counts)?,
-            gyro_z: real_named(gyro_z, "gyro_z")?,
+            gyro_z: real(gyro_z, "input `gyro_z`")?,
             u: u.filter(|u| !u.is_none())
                 .map(|u| vec_from_py::<f64, 3>(u, "input `u`", false))
                 .transpose()?,
@@ -450,13 +445,15 @@ pub struct PyEstimatorBank {
     t_prev: Vec<Option<f64>>,
 }
 
+/// `counts` of a bank: an (N, 3) array of integers (numpy integer dtype, or nested lists
+/// of Python ints), each reduced modulo 2³².
 fn int_rows(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[u32; 3]>> {
     let np = obj.py().import("numpy")?;
     let a = np.call_method1("asarray", (obj,))?;
     let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
     if kind != "i" && kind != "u" {
         return Err(PyTypeError::new_err(format!(
-            "input `counts` must be integers, got dtype kind '{kind}'"
+            "input `counts` must be integers of shape ({n}, 3), got dtype kind '{kind}'"
         )));
     }
     let shape: Vec<usize> = a.getattr("shape")?.extract()?;
@@ -469,35 +466,47 @@ fn int_rows(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[u32; 3]>> {
         .call_method1("astype", ("int64",))?
         .call_method1("__mod__", (1u64 << 32,))?;
     let flat: Vec<i64> = m.call_method0("ravel")?.call_method0("tolist")?.extract()?;
-    Ok(flat
-        .chunks_exact(3)
-        .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32])
-        .collect())
+    let mut out = try_vec(n, "the bank's counts")?;
+    for c in flat.chunks_exact(3) {
+        let mut r = [0u32; 3];
+        for (o, v) in r.iter_mut().zip(c) {
+            *o = u32::try_from(*v)
+                .map_err(|_| PyValueError::new_err("input `counts` is out of range"))?;
+        }
+        out.push(r);
+    }
+    Ok(out)
 }
 
+/// An (N,) or (N, K) input of real numbers under the type policy ([`real_array`]).
 fn float_rows<const K: usize>(
     obj: &Bound<'_, PyAny>,
     n: usize,
     what: &str,
 ) -> PyResult<Vec<[f64; K]>> {
-    let np = obj.py().import("numpy")?;
-    let a = np.call_method1("asarray", (obj, "float64"))?;
-    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    let label = format!("input `{what}`");
+    let a = real_array(obj, &label)?;
     let want: Vec<usize> = if K == 1 { vec![n] } else { vec![n, K] };
-    if shape != want {
+    if a.shape() != want.as_slice() {
         return Err(EstimatorError::new_err(format!(
-            "input `{what}` must have shape {want:?}, got {shape:?}"
+            "{label} must have shape {want:?}, got {:?}",
+            a.shape()
         )));
     }
-    let flat: Vec<f64> = a.call_method0("ravel")?.call_method0("tolist")?.extract()?;
-    Ok(flat
-        .chunks_exact(K)
-        .map(|c| {
-            let mut r = [0.0; K];
-            r.copy_from_slice(c);
-            r
-        })
-        .collect())
+    let r = a
+        .try_readonly()
+        .map_err(|e| crate::convert::borrow_error(&label, e))?;
+    let mut out = try_vec(n, "the bank's inputs")?;
+    let mut row = [0.0; K];
+    for (k, x) in r.as_array().iter().enumerate() {
+        if let Some(slot) = row.get_mut(k % K) {
+            *slot = *x;
+        }
+        if k % K == K - 1 {
+            out.push(row);
+        }
+    }
+    Ok(out)
 }
 
 /// Columns of the bank's result, by output kind.
@@ -509,16 +518,22 @@ mod bank_column {
         py: Python<'py>,
         rows: &[Option<Vector3<f64>>],
     ) -> PyResult<Bound<'py, PyAny>> {
-        kinds::column::vec3(py, rows)
+        kinds::column::vec3(py, rows.len(), |i| rows.get(i).copied().flatten())
     }
     pub fn scalar<'py>(py: Python<'py>, rows: &[Option<f64>]) -> PyResult<Bound<'py, PyAny>> {
-        kinds::column::scalar(py, rows)
+        kinds::column::scalar(py, rows.len(), |i| rows.get(i).copied().flatten())
     }
     pub fn flag<'py>(py: Python<'py>, rows: &[Option<bool>]) -> PyResult<Bound<'py, PyAny>> {
-        kinds::column::flag(py, rows)
+        kinds::column::flag(py, rows.len(), |i| rows.get(i).copied().flatten())
     }
     pub fn flag3<'py>(py: Python<'py>, rows: &[Option<[bool; 3]>]) -> PyResult<Bound<'py, PyAny>> {
-        let a = Array2::from_shape_fn((rows.len(), 3), |(i, j)| rows[i].is_some_and(|f| f[j]));
+        let a = Array2::from_shape_fn((rows.len(), 3), |(i, j)| {
+            rows.get(i)
+                .copied()
+                .flatten()
+                .and_then(|f| f.get(j).copied())
+                .unwrap_or(false)
+        });
         Ok(a.into_pyarray(py).into_any())
     }
 }
@@ -545,41 +560,47 @@ impl PyEstimatorBank {
     #[new]
     #[pyo3(signature = (n, params = None, model = None))]
     fn new(
-        n: usize,
+        n: &Bound<'_, PyAny>,
         params: Option<PyRef<'_, PyEstimatorParams>>,
         model: Option<PyRef<'_, PyRobotModel>>,
     ) -> PyResult<Self> {
+        let limit = isize::MAX as usize / core::mem::size_of::<DefaultEstimator<f64>>();
+        let n = integer(n, "EstimatorBank `n`", limit as u64)?;
+        let n = usize::try_from(n)
+            .map_err(|_| PyValueError::new_err("EstimatorBank `n` is out of range"))?;
         if n == 0 {
-            return Err(PyValueError::new_err("EstimatorBank: n must be >= 1"));
+            return Err(PyValueError::new_err("EstimatorBank `n` must be >= 1"));
         }
         let p = params.map(|p| p.p).unwrap_or_default();
         let m = model.map(|m| m.m).unwrap_or_else(RobotModel::paper);
         let e = DefaultEstimator::new(p, m).map_err(param_error)?;
-        Ok(Self {
-            rows: vec![e; n],
-            t_prev: vec![None; n],
-        })
+        let mut rows = try_vec(n, "the bank's estimators")?;
+        rows.resize(n, e);
+        let mut t_prev = try_vec(n, "the bank's clocks")?;
+        t_prev.resize(n, None);
+        Ok(Self { rows, t_prev })
     }
 
     /// The number of rows.
     #[getter]
-    fn n(&self) -> usize {
-        self.rows.len()
+    fn n(slf: &Bound<'_, Self>) -> PyResult<usize> {
+        Ok(shared(slf, "EstimatorBank.n")?.rows.len())
     }
 
     /// One update of every row at time `t`; see the class doc.
     #[pyo3(signature = (t, counts, gyro_z, u = None, pose_fix = None))]
     fn update<'py>(
-        &mut self,
-        py: Python<'py>,
+        slf: &Bound<'py, Self>,
         t: &Bound<'py, PyAny>,
         counts: &Bound<'py, PyAny>,
         gyro_z: &Bound<'py, PyAny>,
         u: Option<&Bound<'py, PyAny>>,
         pose_fix: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let n = self.rows.len();
-        let t = real_named(t, "t")?;
+        const NAME: &str = "EstimatorBank.update";
+        let py = slf.py();
+        let n = shared(slf, NAME)?.rows.len();
+        let t = real(t, "input `t`")?;
         if !t.is_finite() {
             return Err(EstimatorError::new_err(
                 "input `t` is not finite; state unchanged",
@@ -595,38 +616,45 @@ impl PyEstimatorBank {
             .filter(|f| !f.is_none())
             .map(|f| float_rows::<4>(f, n, "pose_fix"))
             .transpose()?;
-        let rows = &mut self.rows;
-        let t_prev = &mut self.t_prev;
-        let results: Vec<Result<EstimatorOutput<f64>, EstimateError>> = py.detach(|| {
-            (0..n)
-                .map(|i| {
-                    let fix = fixes.as_ref().and_then(|f| {
-                        let r = f[i];
-                        (!r.iter().all(|x| x.is_nan())).then(|| PoseFix {
-                            xi: Vector3::new(r[0], r[1], r[2]),
-                            age: r[3],
-                        })
-                    });
-                    let input = EstimatorInput {
-                        dt: t_prev[i].map_or(0.0, |tp| t - tp),
-                        counts: counts[i],
-                        gyro_z: gyro[i][0],
-                        u: u.as_ref().map(|u| Vector3::new(u[i][0], u[i][1], u[i][2])),
-                        pose_fix: fix,
-                    };
-                    let r = rows[i].update(&input);
-                    if r.is_ok() {
-                        t_prev[i] = Some(t);
-                    }
-                    r
-                })
-                .collect()
+        let mut results: Vec<Result<EstimatorOutput<f64>, EstimateError>> =
+            try_vec(n, "the bank's results")?;
+        let mut this = exclusive(slf, NAME)?;
+        let this = &mut *this;
+        let (rows, t_prev) = (&mut this.rows, &mut this.t_prev);
+        let res = &mut results;
+        py.detach(move || {
+            for (i, ((row, tp), (c, g))) in rows
+                .iter_mut()
+                .zip(t_prev.iter_mut())
+                .zip(counts.iter().zip(gyro.iter()))
+                .enumerate()
+            {
+                let fix = fixes.as_ref().and_then(|f| f.get(i)).and_then(|r| {
+                    let [x, y, th, age] = *r;
+                    (!r.iter().all(|v| v.is_nan())).then(|| PoseFix {
+                        xi: Vector3::new(x, y, th),
+                        age,
+                    })
+                });
+                let input = EstimatorInput {
+                    dt: tp.map_or(0.0, |p| t - p),
+                    counts: *c,
+                    gyro_z: g[0],
+                    u: u.as_ref().and_then(|u| u.get(i)).map(|v| Vector3::from(*v)),
+                    pose_fix: fix,
+                };
+                let r = row.update(&input);
+                if r.is_ok() {
+                    *tp = Some(t);
+                }
+                res.push(r);
+            }
         });
         let outs: Vec<Option<EstimatorOutput<f64>>> =
             results.iter().map(|r| r.as_ref().ok().copied()).collect();
         let d = bank_result(py, &outs)?;
         let failed: Vec<Option<bool>> = results.iter().map(|r| Some(r.is_err())).collect();
-        d.set_item("failed", kinds::column::flag(py, &failed)?)?;
+        d.set_item("failed", bank_column::flag(py, &failed)?)?;
         let errors: Vec<Option<String>> = results
             .iter()
             .map(|r| r.as_ref().err().map(|e| estimate_error(*e).to_string()))
@@ -636,25 +664,49 @@ impl PyEstimatorBank {
     }
 
     /// Row `i`'s state.
-    fn snapshot(&self, i: usize) -> PyResult<PyEstimatorSnapshot> {
-        let e = self
+    fn snapshot(slf: &Bound<'_, Self>, i: &Bound<'_, PyAny>) -> PyResult<PyEstimatorSnapshot> {
+        const NAME: &str = "EstimatorBank.snapshot";
+        let this = shared(slf, NAME)?;
+        let i = row_index(i, this.rows.len())?;
+        let (e, tp) = this
             .rows
             .get(i)
-            .ok_or_else(|| pyo3::exceptions::PyIndexError::new_err("row out of range"))?;
+            .zip(this.t_prev.get(i))
+            .ok_or_else(row_error)?;
         Ok(PyEstimatorSnapshot {
             state: e.snapshot(),
-            t_prev: self.t_prev[i],
+            t_prev: *tp,
         })
     }
 
     /// Replaces row `i`'s state; `ParamError` for an invalid one (state kept).
-    fn restore(&mut self, i: usize, snapshot: PyRef<'_, PyEstimatorSnapshot>) -> PyResult<()> {
-        let e = self
+    fn restore(
+        slf: &Bound<'_, Self>,
+        i: &Bound<'_, PyAny>,
+        snapshot: PyRef<'_, PyEstimatorSnapshot>,
+    ) -> PyResult<()> {
+        const NAME: &str = "EstimatorBank.restore";
+        let mut this = exclusive(slf, NAME)?;
+        let this = &mut *this;
+        let i = row_index(i, this.rows.len())?;
+        let (e, tp) = this
             .rows
             .get_mut(i)
-            .ok_or_else(|| pyo3::exceptions::PyIndexError::new_err("row out of range"))?;
+            .zip(this.t_prev.get_mut(i))
+            .ok_or_else(row_error)?;
         e.restore(snapshot.state).map_err(param_error)?;
-        self.t_prev[i] = snapshot.t_prev;
+        *tp = snapshot.t_prev;
         Ok(())
     }
+}
+
+fn row_error() -> PyErr {
+    pyo3::exceptions::PyIndexError::new_err("EstimatorBank: row out of range")
+}
+
+/// A row index in `[-n, n)` under the type policy (negative counts from the end).
+fn row_index(i: &Bound<'_, PyAny>, n: usize) -> PyResult<usize> {
+    let n_i = i128::try_from(n).map_err(|_| row_error())?;
+    let v = signed_integer(i, "EstimatorBank row `i`", -n_i, n_i - 1)?;
+    usize::try_from(if v < 0 { v + n_i } else { v }).map_err(|_| row_error())
 }
