@@ -69,7 +69,7 @@
  * 2: every parameter, the tick counter input, `switch_`, the robot model.
  * 3: `omrctl_controller` is 288 words (the step's scratch basis and grid constants).
  */
-#define OMRCTL_ABI_VERSION 3
+#define OMRCTL_ABI_VERSION 4
 
 /**
  * Size of `omrctl_controller` in 64-bit words.
@@ -168,6 +168,18 @@ typedef struct {
    * u_max > 0 (V, or inf), wheel-voltage limit (D5).
    */
   float u_max;
+  /**
+   * f_max > 0 (N per wheel, or inf), traction limit: the rim forces are scaled so that every |f_i| <= f_max, before the voltage limit (D10).
+   */
+  float f_max;
+  /**
+   * a_i/r > 0 (N/V), rim force per volt of each motor: the traction limit's motor model (D10).
+   */
+  float rim_gain[3];
+  /**
+   * b_i/r^2 >= 0 (N s/m), back-EMF force per rim speed of each motor: the traction limit's motor model (D10).
+   */
+  float rim_damping[3];
   /**
    * l > 0 (m), centre-to-wheel distance in H (6) and Y_a (23).
    */
@@ -293,6 +305,14 @@ typedef struct {
    * Motor damping constants b_i (N m s / rad) of (9). Paper: 0.01, 0.015, 0.02.
    */
   double b[3];
+  /**
+   * Tyre–floor friction coefficient μ > 0. Default 1.
+   */
+  double mu;
+  /**
+   * Each wheel's share of the weight m g, in (0, 1], summing to at most 1. Default 1/3.
+   */
+  double load_share[3];
 } omrctl_model;
 
 /**
@@ -382,9 +402,17 @@ typedef struct {
    */
   float dt;
   /**
+   * The traction limit's force scale λ ∈ (0, 1] (1 when it did not act; deviation D10).
+   */
+  float force_scale;
+  /**
    * The voltage limit scaled `u` down.
    */
   bool saturated;
+  /**
+   * The traction limit `f_max` scaled the rim forces down (deviation D10).
+   */
+  bool traction_limited;
   /**
    * Some `|e_i| >= x_max * rho_i`: the error is on or outside the funnel wall.
    */

@@ -399,7 +399,8 @@ fn controller<T: Fuzzable>(config: u8, b: &mut Bytes) -> Option<PaperController<
     let case = if config & 2 != 0 { PaperCase::Case2 } else { PaperCase::Case1 };
     let robot = if config & 32 != 0 { model(b) } else { RobotModel::paper() };
     let mut p = if config & 4 != 0 {
-        T::params(PaperParams::<f64>::recommended(case, &robot))
+        // A robot the preset cannot serve is refused by name, never a panic.
+        T::params(PaperParams::<f64>::recommended(case, &robot).ok()?)
     } else {
         T::params(PaperParams::<f64>::paper(case))
     };

@@ -113,7 +113,7 @@ fn recommended_ablations() {
     for (name, f) in variants {
         for case in [PaperCase::Case1, PaperCase::Case2] {
             for rate in [200.0, 1000.0] {
-                let mut p = PaperParams::<f64>::recommended(case, &RobotModel::paper());
+                let mut p = PaperParams::<f64>::recommended(case, &RobotModel::paper()).unwrap();
                 f(&mut p);
                 let sc = Scenario {
                     plant: Plant::off_model(),

@@ -59,8 +59,12 @@ pub struct Output<T> {
     pub eta_hat: Vector3<T>,
     /// Interval since the previous step (0 on the first step, when nothing is adapted).
     pub dt: T,
+    /// The traction limit's force scale λ ∈ (0, 1] (1 when it did not act).
+    pub force_scale: T,
     /// `true` when the voltage limit scaled `u` down.
     pub saturated: bool,
+    /// `true` when the traction limit `f_max` (D10) scaled the rim forces down.
+    pub traction_limited: bool,
     /// `true` when some `|e_i| ≥ x_max ρ_i`: the error is on or outside the funnel wall
     /// and the transform was clamped.
     pub funnel_violated: bool,
@@ -88,7 +92,9 @@ macro_rules! for_each_output {
             s_hat: vec3 = "The serial-parallel model state ŝ, eq (35).",
             eta_hat: vec3 = "The estimate η̂ of the unknown dynamics (24): the FLS output ϑ̂_bᵀ Y_b plus the prior's known damping term.",
             dt: scalar = "Interval since the previous step (0 on the first step).",
+            force_scale: scalar = "The traction limit's force scale λ in (0, 1] (1 when it did not act) (D10).",
             saturated: flag = "True when the voltage limit scaled u down.",
+            traction_limited: flag = "True when the traction limit f_max scaled the rim forces down (D10).",
             funnel_violated: flag = "True when some |e_i| ≥ x_max ρ_i (on or outside the funnel wall).",
             gain_capped: flag = "True when the sampled-data cap b_max limited the sliding-mode gain (D4).",
         }
@@ -168,7 +174,8 @@ pub struct State<T, const NB: usize> {
     /// The voltage applied since the last step (held until the next): what to keep
     /// applying when a sample is rejected ([`Controller::last_u`]).
     pub u_prev: Vector3<T>,
-    /// Its adaptive share `κ ϱ u_a` (κ the voltage-limit scale).
+    /// Its adaptive share `κ λ ϱ u_a` (κ the voltage-limit scale, λ the traction limit's
+    /// force scale).
     pub q_u_a_prev: Vector3<T>,
     /// The funnel clock: time since the first step (s), the sum of the accepted
     /// intervals, held once ρ has reached ρ_∞ to machine precision, so it cannot run out
@@ -282,7 +289,19 @@ struct Derived<T> {
     eta_prior: bool,
     /// The fuzzy basis' grid constants ([`FuzzyBasis::grids`]).
     grids: [Grid<T>; 2],
+    /// The traction limit is on (`f_max` finite).
+    traction: bool,
+    /// `f_max (1 − TRACTION_HELD)`: the guard reads the last step as traction-limited when
+    /// the held voltage's force at the new sample's wheel speeds reaches it.
+    f_held: T,
 }
+
+/// The relative margin by which the held voltage's rim force, re-evaluated at the next
+/// sample's wheel speeds, may fall below `f_max` and still count as a traction-limited
+/// step for the guard (D8, D10). The wheel speeds move by `a·dt` in one interval (a few
+/// mm/s at the grip-limited acceleration and 1 kHz), which moves the force by far less than
+/// 1 % of the grip.
+pub const TRACTION_HELD: f64 = 0.01;
 
 impl<T: Real> Derived<T> {
     fn of<F: FuzzyBasis<T, NB>, const NB: usize>(p: &Params<T, F, NB>) -> Self {
@@ -297,6 +316,8 @@ impl<T: Real> Derived<T> {
             eta_prior: p.prior.eta_inv_mass.iter().any(|x| *x != T::zero())
                 && p.prior.eta_rim_damping.iter().any(|x| *x != T::zero()),
             grids: p.fls.grids(),
+            traction: p.law.f_max.is_finite(),
+            f_held: p.law.f_max * c::<T>(1.0 - TRACTION_HELD),
         }
     }
 }
@@ -367,6 +388,9 @@ struct Regressors<T> {
     h: Matrix3<T>,
     /// The prior's known part of η (24), `−M⁻¹ Hᵀ diag(d) H ξ̇` (zero without a prior).
     eta_known: Vector3<T>,
+    /// The back-EMF force of each wheel, `e_i = (b_i/r²)(H ξ̇)_i` (N), of the traction
+    /// limit (D10); zero when the limit is off.
+    back_emf: Vector3<T>,
 }
 
 impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
@@ -475,7 +499,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             lambda_s,
             p.funnel.x_max,
         );
-        let mode = self.mode(&funnel_tr);
+        let reg = self.regressors(input);
+        let mode = self.mode(&funnel_tr, &reg);
         let plain;
         let tr = if p.funnel.prescribed_performance && mode != Mode::Recovering {
             &funnel_tr
@@ -486,7 +511,6 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let g_inv = tr.big_g.map(|g| T::one() / g);
         p.fls
             .basis_with(&self.derived.grids, &input.xi, &input.xi_dot, &mut self.y_b);
-        let reg = self.regressors(input);
 
         // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The small
         // estimates (ϑ̂_a, ŝ) are updated in copies; ϑ̂_b, the largest part of the state, is
@@ -598,7 +622,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
 
     /// Phase 2: the guard's mode (D8) from the funnel transform (16)–(23).
     #[inline(always)]
-    fn mode(&self, funnel_tr: &Transformed<T>) -> Mode {
+    fn mode(&self, funnel_tr: &Transformed<T>, reg: &Regressors<T>) -> Mode {
         let p = &self.params;
         // Near the wall (with `recovery`): adaptation frozen. On or outside it: the plain
         // surface and the sliding-mode term alone (D8).
@@ -606,12 +630,26 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         if guarded && funnel_tr.violated {
             Mode::Recovering
         } else if guarded
-            && (amax3(&funnel_tr.x) >= p.guard.x_freeze || amax3(&self.state.u_prev) >= p.law.u_max)
+            && (amax3(&funnel_tr.x) >= p.guard.x_freeze
+                || amax3(&self.state.u_prev) >= p.law.u_max
+                || self.held_at_traction_limit(reg))
         {
             Mode::Frozen
         } else {
             Mode::Nominal
         }
+    }
+
+    /// The held voltage `u_prev` was traction-limited (D10): its rim force at this
+    /// sample's wheel speeds reaches `f_max (1 − TRACTION_HELD)` on some wheel. Never with
+    /// the limit off.
+    #[inline(always)]
+    fn held_at_traction_limit(&self, reg: &Regressors<T>) -> bool {
+        if !self.derived.traction {
+            return false;
+        }
+        let f = self.state.u_prev.component_mul(&self.params.law.rim_gain) - reg.back_emf;
+        amax3(&f) >= self.derived.f_held
     }
 
     /// Phase 3: `Y_aᵀ(θ)` (23), `H(θ)` (6) and the prior's known part of η (the basis
@@ -621,12 +659,20 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let p = &self.params;
         let angles = WheelAngles::new(input.xi[2]);
         let h = h_from(&angles, p.law.l);
+        let need_speed = self.derived.eta_prior || self.derived.traction;
+        let rim_speed = if need_speed {
+            mul3(&h, &input.xi_dot)
+        } else {
+            Vector3::zeros()
+        };
         let eta_known = if self.derived.eta_prior {
-            -tr_mul3(
-                &h,
-                &mul3(&h, &input.xi_dot).component_mul(&p.prior.eta_rim_damping),
-            )
-            .component_mul(&p.prior.eta_inv_mass)
+            -tr_mul3(&h, &rim_speed.component_mul(&p.prior.eta_rim_damping))
+                .component_mul(&p.prior.eta_inv_mass)
+        } else {
+            Vector3::zeros()
+        };
+        let back_emf = if self.derived.traction {
+            rim_speed.component_mul(&p.law.rim_damping)
         } else {
             Vector3::zeros()
         };
@@ -634,6 +680,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             y_a_t: YaT::new(&angles, p.law.l),
             h,
             eta_known,
+            back_emf,
         }
     }
 
@@ -683,7 +730,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
     }
 
     /// Phase 5: the control (30)–(32) with the updated estimates (`fls` is the FLS output
-    /// `ϑ̂_bᵀY_b` at the updated weights), and the voltage limit's scale κ. `e`, `rho` and
+    /// `ϑ̂_bᵀY_b` at the updated weights), then the traction limit (D10) and the voltage
+    /// limit, and the product κλ of their scales. `e`, `rho` and
     /// `funnel_violated` are filled in by the caller.
     #[allow(clippy::too_many_arguments)]
     fn control(
@@ -730,7 +778,12 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             cap,
         );
         let u_s = u_s * (T::one() - q);
-        let (u, kappa, saturated) = law::saturate(&(u_a + u_s), p.law.u_max);
+        let (u_f, lambda, traction_limited) = if self.derived.traction {
+            law::traction_limit(&(u_a + u_s), &p.law.rim_gain, &reg.back_emf, p.law.f_max)
+        } else {
+            (u_a + u_s, T::one(), false)
+        };
+        let (u, kappa, saturated) = law::saturate(&u_f, p.law.u_max);
         let out = Output {
             u,
             u_a,
@@ -745,10 +798,12 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             eta_hat,
             dt,
             saturated,
+            traction_limited,
+            force_scale: lambda,
             funnel_violated: false,
             gain_capped,
         };
-        (out, kappa)
+        (out, kappa * lambda)
     }
 }
 
@@ -766,7 +821,7 @@ mod tests {
         let model = crate::RobotModel::paper();
         for p in [
             PaperParams::<f64>::paper(PaperCase::Case1),
-            PaperParams::<f64>::recommended(PaperCase::Case2, &model),
+            PaperParams::<f64>::recommended(PaperCase::Case2, &model).unwrap(),
         ] {
             let mut c = Controller::new(p).unwrap();
             let mut rng = crate::rng::SplitMix64::new(5);

@@ -1,5 +1,5 @@
 //! The control law, eqs (27), (30)–(32), with the boundary layer of Remark 1 and a
-//! direction-preserving voltage limit.
+//! direction-preserving per-wheel traction limit and voltage limit.
 
 use crate::scalar::{mul3, Real};
 use nalgebra::{Matrix3, Vector3};
@@ -131,6 +131,47 @@ pub fn saturate<T: Real>(u: &Vector3<T>, u_max: T) -> (Vector3<T>, T, bool) {
     }
 }
 
+/// The per-wheel traction limit (`docs/derivation.md` §10). The rim force of wheel i under
+/// the voltage `u_i` is, from (9)–(10) with ω_i of (5),
+///
+/// ```text
+/// f_i = (a_i u_i − b_i ω_i) / r = k_i u_i − e_i,   k_i = a_i/r,   e_i = (b_i/r²) (H ξ̇)_i
+/// ```
+///
+/// (`rim_gain` = k, `back_emf` = e, the back-EMF force at the sampled wheel speeds). If some
+/// `|f_i| > f_max`, the force vector is scaled by `λ = f_max / max_i |f_i|` (its direction
+/// kept, as the voltage limit keeps the voltage's) and the voltages that give it are
+/// returned, `u_i' = (λ f_i + e_i) / k_i`. Returns the voltages, λ ∈ (0, 1] and whether
+/// the limit acted. With `f_max = +∞` (or a non-finite force) it returns `u` itself,
+/// bit for bit, and λ = 1.
+#[inline]
+pub fn traction_limit<T: Real>(
+    u: &Vector3<T>,
+    rim_gain: &Vector3<T>,
+    back_emf: &Vector3<T>,
+    f_max: T,
+) -> (Vector3<T>, T, bool) {
+    let f = Vector3::new(
+        rim_gain[0] * u[0] - back_emf[0],
+        rim_gain[1] * u[1] - back_emf[1],
+        rim_gain[2] * u[2] - back_emf[2],
+    );
+    let (a, b, c) = (f[0].abs(), f[1].abs(), f[2].abs());
+    let m = if a > b { a } else { b };
+    let peak = if m > c { m } else { c };
+    if peak > f_max {
+        let lambda = f_max / peak;
+        let v = Vector3::new(
+            (f[0] * lambda + back_emf[0]) / rim_gain[0],
+            (f[1] * lambda + back_emf[1]) / rim_gain[1],
+            (f[2] * lambda + back_emf[2]) / rim_gain[2],
+        );
+        (v, lambda, true)
+    } else {
+        (*u, T::one(), false)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -220,5 +261,22 @@ mod tests {
         let (v, _, _) = saturate(&Vector3::new(-30.0, 7.0, 29.999), 12.0);
         assert_eq!(v[0], -12.0);
         assert_eq!(over, 0);
+    }
+
+    #[test]
+    fn traction_limit_scales_the_force_and_keeps_its_direction() {
+        let k = Vector3::new(4.0, 6.0, 8.0);
+        let e = Vector3::new(1.0, -2.0, 0.5);
+        let u = Vector3::new(12.0, -3.0, 1.0);
+        let (v, lambda, on) = traction_limit(&u, &k, &e, 20.0);
+        // f = (47, −16, 7.5): scaled by 20/47.
+        assert!(on);
+        assert_relative_eq!(lambda, 20.0 / 47.0, epsilon = 1e-15);
+        let f = k.component_mul(&v) - e;
+        assert_relative_eq!(f, Vector3::new(47.0, -16.0, 7.5) * lambda, epsilon = 1e-12);
+        let (v, lambda, on) = traction_limit(&u, &k, &e, f64::INFINITY);
+        assert!(!on && lambda == 1.0 && v == u);
+        let (v, _, on) = traction_limit(&u, &k, &e, 50.0);
+        assert!(!on && v == u);
     }
 }

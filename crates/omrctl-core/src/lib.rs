@@ -18,9 +18,10 @@ pub use adapt::{Estimates, Realisation};
 pub use controller::{Controller, Input, Output, PaperController, State, TickClock};
 pub use error::{ParamError, StepError};
 pub use fls::{FullGridFls, FuzzyBasis, Grid, MembershipSet, PerAxisFls};
-pub use model::RobotModel;
+pub use model::{RobotModel, GRAVITY};
 pub use params::{
     AdaptParams, CastFls, FunnelParams, GuardParams, InitParams, LawParams, Leak, PaperCase,
     PaperParams, Params, PriorParams, PAPER_SEED, RECOMMENDED_BANDWIDTH, RECOMMENDED_BOX,
+    RECOMMENDED_GRIP_MARGIN,
 };
 pub use scalar::Real;

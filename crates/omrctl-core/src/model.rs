@@ -28,7 +28,21 @@ pub struct RobotModel<T> {
     /// b_i ≥ 0 (N m s / rad), the motor damping (back-EMF) constants of (9).
     /// Paper: 0.01, 0.015, 0.02.
     pub b: Vector3<T>,
+    /// μ > 0, the tyre–floor (roller–floor) sliding friction coefficient: wheel i can
+    /// push on the floor with at most `μ N_i` ([`RobotModel::grip_force`]). Not in the
+    /// paper, whose plant (11) assumes no slip; default 1.0 (rubber on a dry floor, the
+    /// project's MuJoCo floor).
+    pub mu: T,
+    /// The share of the robot's weight `m g` that wheel i carries, `N_i = share_i · m g`
+    /// ([`RobotModel::normal_load`], `g` = [`GRAVITY`]). Kept as a share, not in newtons,
+    /// so that the load follows `m` when a variant changes the mass. Each share in
+    /// (0, 1], and their sum at most 1 (casters may carry the rest). Default 1/3 each
+    /// (the centre of mass over the centre of the wheel triangle).
+    pub load_share: Vector3<T>,
 }
+
+/// g (m/s²), the standard gravity the normal loads are computed with.
+pub const GRAVITY: f64 = 9.806_65;
 
 impl<T: Real> RobotModel<T> {
     /// Section 4's robot.
@@ -40,6 +54,8 @@ impl<T: Real> RobotModel<T> {
             l: c(0.4),
             a: Vector3::new(c(0.2), c(0.3), c(0.4)),
             b: Vector3::new(c(0.01), c(0.015), c(0.02)),
+            mu: c(1.0),
+            load_share: Vector3::repeat(c(1.0 / 3.0)),
         }
     }
 
@@ -55,6 +71,25 @@ impl<T: Real> RobotModel<T> {
             check::positive(self.a[i], A[i])?;
             check::non_negative(self.b[i], B[i])?;
         }
+        check::positive(self.mu, "model.mu")?;
+        const S: [&str; 3] = [
+            "model.load_share[0]",
+            "model.load_share[1]",
+            "model.load_share[2]",
+        ];
+        for (i, field) in S.into_iter().enumerate() {
+            check::positive(self.load_share[i], field)?;
+            if self.load_share[i] > T::one() {
+                return Err(ParamError::new(field, "must be <= 1 (a share of m g)"));
+            }
+        }
+        // Three shares of 1/3 each round to a sum one ulp above 1 in f32.
+        if self.load_share.sum() > c::<T>(1.0 + 1e-6) {
+            return Err(ParamError::new(
+                "model.load_share",
+                "must sum to at most 1 (the wheels carry at most the weight m g)",
+            ));
+        }
         Ok(())
     }
 
@@ -67,7 +102,26 @@ impl<T: Real> RobotModel<T> {
             l: nalgebra::convert_ref(&self.l),
             a: self.a.cast(),
             b: self.b.cast(),
+            mu: nalgebra::convert_ref(&self.mu),
+            load_share: self.load_share.cast(),
         }
+    }
+
+    /// The normal load on each wheel, `N_i = share_i · m g` (N).
+    pub fn normal_load(&self) -> Vector3<T> {
+        self.load_share * (self.m * c::<T>(GRAVITY))
+    }
+
+    /// The grip of each wheel, `μ N_i` (N): the largest rim force it can put on the floor
+    /// before it slips (Coulomb friction).
+    pub fn grip_force(&self) -> Vector3<T> {
+        self.normal_load() * self.mu
+    }
+
+    /// The rim force per volt, `a_i / r` (N/V): the motor force of (9)–(10) at the rim is
+    /// `f_i = (a_i u_i − b_i ω_i) / r = (a_i/r) u_i − (b_i/r²) (H ξ̇)_i`.
+    pub fn rim_gain(&self) -> Vector3<T> {
+        self.a / self.r
     }
 
     /// `diag(M⁻¹) = (1/m, 1/m, 1/J)`.
@@ -155,5 +209,24 @@ mod tests {
         m.b[1] = 0.0;
         m.j = f64::NAN;
         assert_eq!(m.validate().unwrap_err().field, "model.J");
+        let mut m = RobotModel::<f64>::paper();
+        m.mu = 0.0;
+        assert_eq!(m.validate().unwrap_err().field, "model.mu");
+        m.mu = 0.8;
+        m.load_share[1] = 1.5;
+        assert_eq!(m.validate().unwrap_err().field, "model.load_share[1]");
+        m.load_share = Vector3::new(0.5, 0.4, 0.3);
+        assert_eq!(m.validate().unwrap_err().field, "model.load_share");
+        assert!(RobotModel::<f32>::paper().validate().is_ok());
+    }
+
+    #[test]
+    fn grip_follows_the_mass() {
+        let mut m = RobotModel::<f64>::paper();
+        assert_relative_eq!(m.grip_force(), Vector3::repeat(10.0 * GRAVITY / 3.0));
+        m.m = 30.0;
+        m.mu = 0.5;
+        assert_relative_eq!(m.normal_load(), Vector3::repeat(30.0 * GRAVITY / 3.0));
+        assert_relative_eq!(m.grip_force(), Vector3::repeat(15.0 * GRAVITY / 3.0));
     }
 }

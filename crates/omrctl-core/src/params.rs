@@ -85,6 +85,19 @@ pub struct LawParams<T> {
     /// u_max > 0 (V), wheel-voltage limit applied by uniform scaling (D5); `+∞` disables
     /// it. Default 12.
     pub u_max: T,
+    /// f_max > 0 (N per wheel), the traction limit (D10): the commanded rim forces
+    /// `f_i = k_i u_i − e_i` are scaled, direction kept, so that every `|f_i| ≤ f_max`,
+    /// before the voltage limit. `+∞` disables it. Paper: `+∞`; recommended: the model's
+    /// grip with a margin ([`RECOMMENDED_GRIP_MARGIN`]).
+    pub f_max: T,
+    /// k_i = a_i/r > 0 (N/V), the rim force per volt of each motor, (9)–(10)
+    /// ([`RobotModel::rim_gain`]): the traction limit's motor model. Default: Section 4's
+    /// robot, (4, 6, 8).
+    pub rim_gain: Vector3<T>,
+    /// b_i/r² ≥ 0 (N s/m), the back-EMF force per rim speed of each motor
+    /// ([`RobotModel::rim_damping`]): the traction limit's motor model. Default: Section
+    /// 4's robot, (4, 6, 8).
+    pub rim_damping: Vector3<T>,
     /// l > 0 (m), the centre-to-wheel distance in `H` (6) and `Y_a` (23). Paper: 0.4.
     pub l: T,
     /// `true` (default): the smooth switch (30)–(32) blends in the sliding-mode term.
@@ -204,6 +217,9 @@ macro_rules! for_each_param {
                     w: scalar = "w > 0, width of the smooth switch (32).",
                     boundary_layer: scalar = "φ >= 0, boundary layer of the sign function in (31) (D3).",
                     u_max: scalar = "u_max > 0 (V, or inf), wheel-voltage limit (D5).",
+                    f_max: scalar = "f_max > 0 (N per wheel, or inf), traction limit: the rim forces are scaled so that every |f_i| <= f_max, before the voltage limit (D10).",
+                    rim_gain: vec3 = "a_i/r > 0 (N/V), rim force per volt of each motor: the traction limit's motor model (D10).",
+                    rim_damping: vec3 = "b_i/r^2 >= 0 (N s/m), back-EMF force per rim speed of each motor: the traction limit's motor model (D10).",
                     l: scalar = "l > 0 (m), centre-to-wheel distance in H (6) and Y_a (23).",
                     smooth_switch: flag = "True: the smooth switch (30)-(32); False: the ablation u = u_a alone.",
                 },
@@ -337,6 +353,9 @@ impl<T: Real> PaperParams<T> {
                 w: c(0.5),
                 boundary_layer: c(0.05),
                 u_max: c(12.0),
+                f_max: c(f64::INFINITY),
+                rim_gain: RobotModel::<f64>::paper().rim_gain().map(c::<T>),
+                rim_damping: RobotModel::<f64>::paper().rim_damping().map(c::<T>),
                 l: c(0.4),
                 smooth_switch: true,
             },
@@ -378,21 +397,48 @@ impl<T: Real> PaperParams<T> {
     /// - the known damping term of η from the model, the FLS learning the rest (ϑ̂_b(0) = 0);
     /// - w = det(B_prior)/4, so the switch hands over to the sliding-mode term only if the
     ///   estimate's determinant falls toward the box's floor;
-    /// - g_o and b_max from the model's `½(BH + HᵀBᵀ)` eigenvalues (halved and ×1.3);
+    /// - g_o and b_max from [`input_gain_bounds`] (halved and ×1.3), which hold for every
+    ///   robot whose input gain is invertible (§4);
+    /// - the traction limit f_max = [`RECOMMENDED_GRIP_MARGIN`] × the smallest wheel grip
+    ///   `μ N_i` of the model, with the model's motor constants (D10);
     /// - λ_s = k_s = [`RECOMMENDED_BANDWIDTH`], tuned as the PID baseline is.
-    pub fn recommended(case: PaperCase, model: &RobotModel<T>) -> Self {
+    ///
+    /// A model that fails [`RobotModel::validate`] is refused with its error, and one whose
+    /// derived gains fall outside the accepted range ([`PARAM_LIMIT`]) by an error naming
+    /// the robot property responsible, never a controller gain.
+    pub fn recommended(case: PaperCase, model: &RobotModel<T>) -> Result<Self, ParamError> {
+        model.validate()?;
         let mut p = Self::paper(case);
         let prior = model.theta_a();
         let (lo, hi) = RECOMMENDED_BOX;
         let box_of = |f: f64| prior.map(|x| x * c::<T>(f));
         let (g_lo, g_hi) = input_gain_bounds(model);
         let w = model.det_input_gain() * c::<T>(0.25);
+        let grip = model.grip_force().min() * c::<T>(RECOMMENDED_GRIP_MARGIN);
+        let in_range = |x: T| x.is_finite() && x >= c(1.0 / PARAM_LIMIT) && x <= c(PARAM_LIMIT);
+        if !(in_range(g_lo * c::<T>(0.5)) && in_range(g_hi * c::<T>(1.3)) && in_range(w)) {
+            return Err(ParamError::new(
+                "model.a",
+                "the motors' input gain r⁻¹M⁻¹HᵀI_a is outside what the controller accepts \
+                 (its bounds g_o, b_max or det/4 leave [1e-6, 1e6]): the motors are too weak \
+                 or too strong for this mass, inertia and wheel",
+            ));
+        }
+        if !in_range(grip) {
+            return Err(ParamError::new(
+                "model.mu",
+                "the wheels' grip μ N_i leaves [1e-6, 1e6] N: no traction limit can be set",
+            ));
+        }
         p.law.lambda_s = c(RECOMMENDED_BANDWIDTH);
         p.law.k_s = c(RECOMMENDED_BANDWIDTH);
         p.law.l = model.l;
         p.law.g_o = g_lo * c::<T>(0.5);
         p.law.b_max = g_hi * c::<T>(1.3);
-        p.law.w = if w > T::zero() { w } else { p.law.w };
+        p.law.w = w;
+        p.law.f_max = grip;
+        p.law.rim_gain = model.rim_gain();
+        p.law.rim_damping = model.rim_damping();
         p.adapt.leak = Leak::Prior;
         p.prior = PriorParams {
             theta_a_prior: prior,
@@ -405,7 +451,13 @@ impl<T: Real> PaperParams<T> {
             theta_a_hat_0: prior,
             theta_b_hat_0: SMatrix::zeros(),
         };
-        p
+        p.validate().map_err(|_| {
+            ParamError::new(
+                "model",
+                "the preset derived from this robot does not validate",
+            )
+        })?;
+        Ok(p)
     }
 }
 
@@ -419,15 +471,35 @@ pub const RECOMMENDED_BANDWIDTH: f64 = 20.158736798317964;
 /// robot within ±30 % of the model in m, J and a_i (`a/m` within [0.54, 1.86]).
 pub const RECOMMENDED_BOX: (f64, f64) = (0.4, 2.5);
 
-/// The smallest and largest eigenvalue of `½(B H + Hᵀ Bᵀ)`, `B = r⁻¹M⁻¹HᵀI_a`: the
-/// constants g_o (29) and b_max (D4) bound. They do not depend on θ (`H(θ)` is `H(0)`
-/// with its first two columns rotated, and `M⁻¹` commutes with that rotation).
+/// The traction limit of [`Params::recommended`] as a share of the model's smallest wheel
+/// grip `μ N_i` (D10): the rest covers the load moved between the wheels by acceleration
+/// and a model grip up to 25 % above the floor's (`docs/derivation.md` §10). 0.7 left the
+/// funnel on the 2.5 kg robot of the size axis in Case 2 (max |e|/ρ 1.007); 0.8 holds it
+/// on every robot of the axis.
+pub const RECOMMENDED_GRIP_MARGIN: f64 = 0.8;
+
+/// `(g, b)`: the lower bound g_o of (29) and the upper bound b_max of D4 for `model`, valid
+/// for every robot whose input gain `B = r⁻¹M⁻¹HᵀI_a` is invertible (every a_i > 0):
+///
+/// - `g = λ_min(HᵀI_aH) / (r · max(m, J))`: with `V = ½ sᵀ M s`, the sliding-mode term
+///   gives `sᵀ M G⁻¹ B H G⁻¹ s = r⁻¹ zᵀ (HᵀI_aH) z ≥ g · max(m, J) |z|²`, `z = G⁻¹s`,
+///   because `HᵀI_aH` is symmetric positive definite (`docs/derivation.md` §4);
+/// - `b = λ_max(B H)`: `BH = r⁻¹M⁻¹(HᵀI_aH)` is similar to the symmetric positive definite
+///   `r⁻¹M^{-½}HᵀI_aH M^{-½}`, so its eigenvalues are real and positive, and one interval
+///   of `ṡ = −K G⁻¹BHG⁻¹ s` with `h K b max G⁻¹² ≤ 1` cannot overshoot.
+///
+/// The smallest eigenvalue of `½(BH + HᵀBᵀ)`, used before, goes negative for unequal motors
+/// with a large m or a small J. Neither bound depends on θ (`H(θ)` is `H(0)` with its
+/// first two columns rotated, and `M` commutes with that rotation).
 pub fn input_gain_bounds<T: Real>(model: &RobotModel<T>) -> (T, T) {
     let h = crate::kinematics::h_matrix(T::zero(), model.l);
-    let bh = model.input_gain(T::zero()) * h;
-    let sym: Matrix3<T> = (bh + bh.transpose()) * c::<T>(0.5);
-    let ev = sym.symmetric_eigenvalues();
-    (ev.min(), ev.max())
+    let s: Matrix3<T> = h.transpose() * Matrix3::from_diagonal(&model.a) * h;
+    let s = (s + s.transpose()) * c::<T>(0.5);
+    let lo = s.symmetric_eigenvalues().min() / (model.r * model.m.max(model.j));
+    let d = model.inv_mass().map(|x| x.sqrt() / model.r.sqrt());
+    let dsd = Matrix3::from_diagonal(&d) * s * Matrix3::from_diagonal(&d);
+    let dsd = (dsd + dsd.transpose()) * c::<T>(0.5);
+    (lo, dsd.symmetric_eigenvalues().max())
 }
 
 impl<T: Real, F, const NB: usize> Params<T, F, NB> {
@@ -488,6 +560,9 @@ impl<T: Real, F, const NB: usize> Params<T, F, NB> {
                 w: s(self.law.w),
                 boundary_layer: s(self.law.boundary_layer),
                 u_max: s(self.law.u_max),
+                f_max: s(self.law.f_max),
+                rim_gain: self.law.rim_gain.cast(),
+                rim_damping: self.law.rim_damping.cast(),
                 l: s(self.law.l),
                 smooth_switch: self.law.smooth_switch,
             },
@@ -636,6 +711,16 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Params<T, F, NB> {
                 "u_max",
                 "must be > 0 (or +inf for no limit)",
             ));
+        }
+        if !check::gt_zero(l.f_max) {
+            return Err(ParamError::new(
+                "f_max",
+                "must be > 0 (or +inf for no limit)",
+            ));
+        }
+        for i in 0..3 {
+            check::positive(l.rim_gain[i], "rim_gain")?;
+            check::non_negative(l.rim_damping[i], "rim_damping")?;
         }
         check::positive(l.l, "l")
     }

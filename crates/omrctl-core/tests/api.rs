@@ -380,7 +380,7 @@ fn f32_and_f64_agree_on_a_short_run() {
 #[test]
 fn recommended_preset_is_built_from_the_model() {
     let model = RobotModel::<f64>::paper();
-    let p = PaperParams::recommended(PaperCase::Case2, &model);
+    let p = PaperParams::recommended(PaperCase::Case2, &model).unwrap();
     let paper2 = PaperParams::<f64>::paper(PaperCase::Case2);
     // The paper's funnel and adaptation gains.
     assert_eq!(p.funnel, paper2.funnel);
@@ -422,16 +422,16 @@ fn recommended_preset_is_built_from_the_model() {
     assert!(Controller::new(p).is_ok());
     // Another robot gives another prior.
     let heavy = RobotModel { m: 15.0, ..model };
-    let q = PaperParams::recommended(PaperCase::Case1, &heavy);
+    let q = PaperParams::recommended(PaperCase::Case1, &heavy).unwrap();
     assert!(q.prior.theta_a_prior[(0, 0)] < th[(0, 0)]);
 }
 
 #[test]
 fn an_initial_estimate_outside_the_projection_box_is_refused() {
-    let mut p = PaperParams::recommended(PaperCase::Case1, &RobotModel::paper());
+    let mut p = PaperParams::recommended(PaperCase::Case1, &RobotModel::paper()).unwrap();
     p.init.theta_a_hat_0[(1, 0)] = 0.3; // an off-structure entry, whose box is [0, 0]
     assert_eq!(Controller::new(p).unwrap_err().field, "theta_a_hat_0");
-    let mut p = PaperParams::recommended(PaperCase::Case1, &RobotModel::paper());
+    let mut p = PaperParams::recommended(PaperCase::Case1, &RobotModel::paper()).unwrap();
     p.prior.theta_a_min[(2, 2)] = 1.0;
     p.prior.theta_a_max[(2, 2)] = 0.5;
     assert_eq!(Controller::new(p).unwrap_err().field, "theta_a_max");
@@ -441,7 +441,7 @@ fn an_initial_estimate_outside_the_projection_box_is_refused() {
 
 #[test]
 fn params_cast_to_f32_rounds_every_field() {
-    let p = PaperParams::<f64>::recommended(PaperCase::Case1, &RobotModel::paper());
+    let p = PaperParams::<f64>::recommended(PaperCase::Case1, &RobotModel::paper()).unwrap();
     let q = p.cast::<f32>();
     assert_eq!(q.law.k_s, p.law.k_s as f32);
     assert_eq!(q.prior.theta_a_max, p.prior.theta_a_max.cast::<f32>());
@@ -510,7 +510,7 @@ fn a_flipped_bit_anywhere_changes_the_checksum() {
 /// produce it, and steps that do not adapt (frozen, recovering) would keep it there.
 #[test]
 fn restore_refuses_an_estimate_outside_the_projection_box() {
-    let p = PaperParams::<f64>::recommended(PaperCase::Case1, &RobotModel::paper());
+    let p = PaperParams::<f64>::recommended(PaperCase::Case1, &RobotModel::paper()).unwrap();
     let mut c = Controller::new(p).unwrap();
     c.step(&input(0.0)).unwrap();
     let good = c.snapshot();

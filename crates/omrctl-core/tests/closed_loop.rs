@@ -177,7 +177,7 @@ fn recovers_from_a_push_out_of_the_funnel() {
 // ------------------------------------------------------------------ recommended preset
 
 fn recommended(case: PaperCase) -> PaperParams<f64> {
-    PaperParams::recommended(case, &RobotModel::paper())
+    PaperParams::recommended(case, &RobotModel::paper()).unwrap()
 }
 
 /// What one run of the recommended preset on [`Plant::off_model`] measured.

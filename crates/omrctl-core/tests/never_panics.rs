@@ -66,7 +66,7 @@ proptest! {
         for p in [
             PaperParams::<f64>::paper(PaperCase::Case1),
             PaperParams::<f64>::paper(PaperCase::Case2),
-            PaperParams::<f64>::recommended(PaperCase::Case2, &model),
+            PaperParams::<f64>::recommended(PaperCase::Case2, &model).unwrap(),
         ] {
             let mut c = Controller::new(p).unwrap();
             for i in &inputs {

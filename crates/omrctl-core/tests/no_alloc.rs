@@ -22,7 +22,8 @@ fn input(k: usize) -> Input<f64> {
 fn step_does_not_allocate() {
     // The paper's law, and the recommended one (prior, projection, known damping term).
     let p = PaperParams::<f64>::paper(PaperCase::Case1);
-    let pf = PaperParams::<f32>::recommended(PaperCase::Case2, &omrctl_core::RobotModel::paper());
+    let pf = PaperParams::<f32>::recommended(PaperCase::Case2, &omrctl_core::RobotModel::paper())
+        .unwrap();
     // The counter itself must work: a Vec allocates.
     let probe = measure(|| drop(std::hint::black_box(Vec::<u8>::with_capacity(16))));
     assert_eq!(probe.count_total, 1, "counting allocator not active");

@@ -337,8 +337,19 @@ const REF_RECOMMENDED: [(PaperCase, f64, [f64; 4], [f64; 4]); 4] = [
     ),
 ];
 
+/// The recommended preset as these figures were taken: without the traction limit
+/// (`f_max = ∞`, which must leave the step bit for bit as it was) and with g_o and b_max
+/// from the eigenvalues of `½(BH + HᵀBᵀ)` (halved and ×1.3), as the preset derived them
+/// then.
 fn recommended<T: Real>(case: PaperCase) -> PaperParams<T> {
-    PaperParams::<T>::recommended(case, &omrctl_core::RobotModel::paper())
+    let model = omrctl_core::RobotModel::<T>::paper();
+    let mut p = PaperParams::<T>::recommended(case, &model).unwrap();
+    let bh = model.input_gain(T::zero()) * omrctl_core::kinematics::h_matrix(T::zero(), model.l);
+    let ev = ((bh + bh.transpose()) * nalgebra::convert::<f64, T>(0.5)).symmetric_eigenvalues();
+    p.law.g_o = ev.min() * nalgebra::convert::<f64, T>(0.5);
+    p.law.b_max = ev.max() * nalgebra::convert::<f64, T>(1.3);
+    p.law.f_max = T::one() / T::zero();
+    p
 }
 
 /// The figures with the initial pose moved by `dx`.

@@ -47,6 +47,14 @@ mod _omrctl {
     #[pymodule_export]
     const PAPER_SEED: u64 = omrctl_core::PAPER_SEED;
 
+    /// g (m/s²), the standard gravity of `RobotModel.normal_load`.
+    #[pymodule_export]
+    const GRAVITY: f64 = omrctl_core::GRAVITY;
+
+    /// `Params.recommended`'s traction limit as a share of the model's smallest wheel grip.
+    #[pymodule_export]
+    const RECOMMENDED_GRIP_MARGIN: f64 = omrctl_core::RECOMMENDED_GRIP_MARGIN;
+
     /// Length of the fuzzy basis `Y_b` of the paper's per-axis FLS (rows of `theta_b_hat`).
     #[pymodule_export]
     const NB: usize = crate::scalar::NB;

@@ -12,11 +12,13 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 /// The names of the constants, in order.
-pub const MODEL_FIELDS: [&str; 6] = ["m", "J", "r", "l", "a", "b"];
+pub const MODEL_FIELDS: [&str; 8] = ["m", "J", "r", "l", "a", "b", "mu", "load_share"];
 
 /// The constants of the plant (11)-(12): mass `m` (kg), inertia `J` (kg m²), wheel radius
 /// `r` (m), centre-to-wheel distance `l` (m), motor constants `a` (N m/V, 3) and `b`
-/// (N m s/rad, 3) of (9). Immutable; `replace` derives variants. Validated on construction.
+/// (N m s/rad, 3) of (9), the tyre-floor friction coefficient `mu` and each wheel's share
+/// `load_share` (3) of the weight m g. Immutable; `replace` derives variants. Validated on
+/// construction.
 #[pyclass(frozen, module = "omrctl", name = "RobotModel")]
 #[derive(Clone, Copy, Debug)]
 pub struct PyRobotModel {
@@ -40,6 +42,8 @@ impl PyRobotModel {
             "l" => kinds::scalar::set(&mut m.l, v, &what),
             "a" => kinds::vec3::set(&mut m.a, v, &what),
             "b" => kinds::vec3::set(&mut m.b, v, &what),
+            "mu" => kinds::scalar::set(&mut m.mu, v, &what),
+            "load_share" => kinds::vec3::set(&mut m.load_share, v, &what),
             _ => Err(PyTypeError::new_err(format!(
                 "RobotModel has no field `{name}` (fields: {})",
                 MODEL_FIELDS.join(", ")
@@ -52,8 +56,8 @@ impl PyRobotModel {
 #[allow(clippy::wrong_self_convention)] // `to_dict` is the Python name, as on `Params`
 impl PyRobotModel {
     #[new]
-    #[pyo3(signature = (m, J, r, l, a, b))]
-    #[allow(non_snake_case)]
+    #[pyo3(signature = (m, J, r, l, a, b, mu = 1.0, load_share = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         m: f64,
         J: f64,
@@ -61,6 +65,8 @@ impl PyRobotModel {
         l: f64,
         a: &Bound<'_, PyAny>,
         b: &Bound<'_, PyAny>,
+        mu: f64,
+        load_share: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let mut out = Self {
             m: RobotModel {
@@ -68,16 +74,20 @@ impl PyRobotModel {
                 j: J,
                 r,
                 l,
+                mu,
                 ..RobotModel::paper()
             },
         };
         out.set("a", a)?;
         out.set("b", b)?;
+        if let Some(s) = load_share {
+            out.set("load_share", s)?;
+        }
         Self::checked(out.m)
     }
 
     /// Section 4's robot: m = 10, J = 0.5, r = 0.05, l = 0.4, a = (0.2, 0.3, 0.4),
-    /// b = (0.01, 0.015, 0.02).
+    /// b = (0.01, 0.015, 0.02), and (not in the paper) mu = 1, load_share = 1/3 each.
     #[staticmethod]
     fn paper() -> Self {
         Self {
@@ -85,8 +95,9 @@ impl PyRobotModel {
         }
     }
 
-    /// A copy with the given constants replaced (`a`, `b` also take a scalar for all
-    /// three wheels); validated.
+    /// A copy with the given constants replaced (`a`, `b`, `load_share` also take a scalar
+    /// for all three wheels); validated. The normal loads follow `m` (they are shares of
+    /// m g).
     #[pyo3(signature = (**changes))]
     fn replace(&self, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let mut out = *self;
@@ -107,6 +118,8 @@ impl PyRobotModel {
         d.set_item("l", self.m.l)?;
         d.set_item("a", vec_to_py(py, &self.m.a))?;
         d.set_item("b", vec_to_py(py, &self.m.b))?;
+        d.set_item("mu", self.m.mu)?;
+        d.set_item("load_share", vec_to_py(py, &self.m.load_share))?;
         Ok(d)
     }
 
@@ -155,6 +168,34 @@ impl PyRobotModel {
         vec_to_py(py, &self.m.b)
     }
 
+    /// Tyre-floor sliding friction coefficient mu.
+    #[getter]
+    fn mu(&self) -> f64 {
+        self.m.mu
+    }
+    /// Each wheel's share of the weight m g, shape (3,).
+    #[getter]
+    fn load_share<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_to_py(py, &self.m.load_share)
+    }
+    /// The normal load on each wheel, N_i = load_share_i m g (N), shape (3,), with
+    /// g = `omrctl.GRAVITY`.
+    #[getter]
+    fn normal_load<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_to_py(py, &self.m.normal_load())
+    }
+    /// The grip of each wheel, mu N_i (N), shape (3,): the largest rim force it can put
+    /// on the floor before it slips.
+    #[getter]
+    fn grip_force<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_to_py(py, &self.m.grip_force())
+    }
+    /// The rim force per volt a_i / r (N/V), shape (3,).
+    #[getter]
+    fn rim_gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_to_py(py, &self.m.rim_gain())
+    }
+
     /// ϑ_a (6, 3) of eq (23) (docs/errata.md item 2): `Y_aᵀ(θ) ϑ_a = r⁻¹ M⁻¹ Hᵀ I_a`.
     #[getter]
     fn theta_a<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -184,7 +225,8 @@ impl PyRobotModel {
         self.m.det_input_gain()
     }
 
-    /// (g_o, b_max) bounds: the smallest and largest eigenvalue of ½(BH + HᵀBᵀ).
+    /// (g_o, b_max) bounds for every robot with an invertible input gain:
+    /// λ_min(HᵀI_aH)/(r max(m, J)) and the largest eigenvalue of BH (docs/derivation.md §4).
     #[getter]
     fn input_gain_bounds(&self) -> (f64, f64) {
         omrctl_core::params::input_gain_bounds(&self.m)
@@ -207,13 +249,15 @@ impl PyRobotModel {
     fn __repr__(&self) -> String {
         let m = &self.m;
         format!(
-            "RobotModel(m={:?}, J={:?}, r={:?}, l={:?}, a={}, b={})",
+            "RobotModel(m={:?}, J={:?}, r={:?}, l={:?}, a={}, b={}, mu={:?}, load_share={})",
             m.m,
             m.j,
             m.r,
             m.l,
             kinds::fmt_floats(m.a.as_slice()),
-            kinds::fmt_floats(m.b.as_slice())
+            kinds::fmt_floats(m.b.as_slice()),
+            m.mu,
+            kinds::fmt_floats(m.load_share.as_slice())
         )
     }
 }

@@ -107,8 +107,8 @@ macro_rules! py_params {
             #[pyo3(signature = (case = 1, model = None))]
             fn recommended(case: i64, model: Option<PyRef<'_, PyRobotModel>>) -> PyResult<Self> {
                 let m = model.map(|m| m.m).unwrap_or_else(omrctl_core::RobotModel::paper);
-                m.validate().map_err(param_error)?;
-                Ok(Self { p: PaperParams::recommended(paper_case(case)?, &m) })
+                let case = paper_case(case)?;
+                Ok(Self { p: PaperParams::recommended(case, &m).map_err(param_error)? })
             }
 
             /// A copy with the given fields replaced (vector fields also take a scalar for

@@ -189,7 +189,10 @@ pub unsafe extern "C" fn omrctl_params_recommended(
     if model_error_index(&m) >= 0 {
         return OMRCTL_ERR_MODEL;
     }
-    let p = params_to_c(&omrctl_fw_ctl::recommended(case, &model_from_c(&m)), 0.0);
+    let Ok(r) = omrctl_fw_ctl::recommended(case, &model_from_c(&m)) else {
+        return OMRCTL_ERR_MODEL;
+    };
+    let p = params_to_c(&r, 0.0);
     // SAFETY: `params` points to an `omrctl_params` to fill (checked non-NULL and aligned).
     unsafe { write(params, p) };
     OMRCTL_OK

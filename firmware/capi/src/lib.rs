@@ -95,7 +95,7 @@ pub const OMRCTL_LEAK_PRIOR: u32 = 1;
 /// Bumped whenever a type or a function's meaning changes; see `OMRCTL_ABI_CHECK()`.
 /// 2: every parameter, the tick counter input, `switch_`, the robot model.
 /// 3: `omrctl_controller` is 288 words (the step's scratch basis and grid constants).
-pub const OMRCTL_ABI_VERSION: u32 = 3;
+pub const OMRCTL_ABI_VERSION: u32 = 4;
 /// Size of `omrctl_controller` in 64-bit words.
 pub const OMRCTL_CONTROLLER_WORDS: usize = 288;
 /// Number of fuzzy rules (length of the basis `Y_b`).
@@ -172,8 +172,12 @@ pub struct omrctl_output {
     pub eta_hat: [f32; 3],
     /// Interval since the previous step (s; 0 on the first step, when nothing is adapted).
     pub dt: f32,
+    /// The traction limit's force scale λ ∈ (0, 1] (1 when it did not act; deviation D10).
+    pub force_scale: f32,
     /// The voltage limit scaled `u` down.
     pub saturated: bool,
+    /// The traction limit `f_max` scaled the rim forces down (deviation D10).
+    pub traction_limited: bool,
     /// Some `|e_i| >= x_max * rho_i`: the error is on or outside the funnel wall.
     pub funnel_violated: bool,
     /// The sampled-data cap `b_max` limited the sliding-mode gain of (31) (deviation D4).
@@ -225,6 +229,10 @@ pub struct omrctl_model {
     pub a: [f64; 3],
     /// Motor damping constants b_i (N m s / rad) of (9). Paper: 0.01, 0.015, 0.02.
     pub b: [f64; 3],
+    /// Tyre–floor friction coefficient μ > 0. Default 1.
+    pub mu: f64,
+    /// Each wheel's share of the weight m g, in (0, 1], summing to at most 1. Default 1/3.
+    pub load_share: [f64; 3],
 }
 
 /// The largest magnitude a parameter, model constant or initial estimate may have (and
@@ -303,7 +311,16 @@ fn check_tick_period(period: f32, dt_max: f32) -> Result<(), Bad> {
 }
 
 fn model_from_c(m: &omrctl_model) -> RobotModel<f64> {
-    let omrctl_model { m, j, r, l, a, b } = *m;
+    let omrctl_model {
+        m,
+        j,
+        r,
+        l,
+        a,
+        b,
+        mu,
+        load_share,
+    } = *m;
     RobotModel {
         m,
         j,
@@ -311,11 +328,22 @@ fn model_from_c(m: &omrctl_model) -> RobotModel<f64> {
         l,
         a: Vector3::from(a),
         b: Vector3::from(b),
+        mu,
+        load_share: Vector3::from(load_share),
     }
 }
 
 fn model_to_c(m: &RobotModel<f64>) -> omrctl_model {
-    let RobotModel { m, j, r, l, a, b } = *m;
+    let RobotModel {
+        m,
+        j,
+        r,
+        l,
+        a,
+        b,
+        mu,
+        load_share,
+    } = *m;
     omrctl_model {
         m,
         j,
@@ -323,13 +351,16 @@ fn model_to_c(m: &RobotModel<f64>) -> omrctl_model {
         l,
         a: [a[0], a[1], a[2]],
         b: [b[0], b[1], b[2]],
+        mu,
+        load_share: [load_share[0], load_share[1], load_share[2]],
     }
 }
 
-/// The index of the first invalid constant of `m` in `omrctl_model` viewed as 10 doubles
-/// (the core's validation, which names it), or -1.
+/// The index of the first invalid constant of `m` in `omrctl_model` viewed as 14 doubles
+/// (the core's validation, which names it; shares that sum above 1 give the first share's
+/// index), or -1.
 fn model_error_index(m: &omrctl_model) -> i32 {
-    const NAMES: [&str; 10] = [
+    const NAMES: [&str; 15] = [
         "model.m",
         "model.J",
         "model.r",
@@ -340,13 +371,18 @@ fn model_error_index(m: &omrctl_model) -> i32 {
         "model.b[0]",
         "model.b[1]",
         "model.b[2]",
+        "model.mu",
+        "model.load_share[0]",
+        "model.load_share[1]",
+        "model.load_share[2]",
+        "model.load_share",
     ];
     match model_from_c(m).validate() {
         Ok(()) => -1,
         Err(e) => NAMES
             .iter()
             .position(|n| *n == e.field)
-            .map_or(0, |i| i as i32),
+            .map_or(0, |i| i.min(11) as i32),
     }
 }
 
@@ -390,9 +426,9 @@ const _: () = assert!(align_of::<Slot>() <= align_of::<omrctl_controller>());
 // The C layouts the header promises (no padding surprises; the header test and
 // OMRCTL_ABI_CHECK() check the C side).
 const _: () = assert!(size_of::<omrctl_input>() == 16 * 4);
-const _: () = assert!(size_of::<omrctl_output>() == 30 * 4 + 4);
+const _: () = assert!(size_of::<omrctl_output>() == 31 * 4 + 4);
 const _: () = assert!(size_of::<omrctl_state>() == 163 * 4 + 4 + 8);
-const _: () = assert!(size_of::<omrctl_model>() == 10 * 8);
+const _: () = assert!(size_of::<omrctl_model>() == 14 * 8);
 const _: () = assert!(size_of::<CtrlState>() == size_of::<omrctl_state>());
 
 /// `s` as a NUL-terminated string in `buf` (cut to fit).

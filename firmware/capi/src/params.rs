@@ -36,6 +36,12 @@ pub struct omrctl_params {
     pub boundary_layer: f32,
     /// u_max > 0 (V, or inf), wheel-voltage limit (D5).
     pub u_max: f32,
+    /// f_max > 0 (N per wheel, or inf), traction limit: the rim forces are scaled so that every |f_i| <= f_max, before the voltage limit (D10).
+    pub f_max: f32,
+    /// a_i/r > 0 (N/V), rim force per volt of each motor: the traction limit's motor model (D10).
+    pub rim_gain: [f32; 3],
+    /// b_i/r^2 >= 0 (N s/m), back-EMF force per rim speed of each motor: the traction limit's motor model (D10).
+    pub rim_damping: [f32; 3],
     /// l > 0 (m), centre-to-wheel distance in H (6) and Y_a (23).
     pub l: f32,
     /// True: the smooth switch (30)-(32); False: the ablation u = u_a alone.

@@ -291,7 +291,7 @@ fn the_header_lists_every_parameter_field() {
     assert_eq!(got, want);
     assert_eq!(
         TABLE.len(),
-        34,
+        37,
         "the table's size changed: check the kinds above"
     );
     // The parser reads what cbindgen writes (and the switch's C name).
@@ -407,7 +407,9 @@ fn paper_and_recommended_presets_are_the_cores() {
         assert_eq!(
             r,
             params_to_c(
-                &PaperParams::<f64>::recommended(pc, &RobotModel::paper()).cast::<f32>(),
+                &PaperParams::<f64>::recommended(pc, &RobotModel::paper())
+                    .unwrap()
+                    .cast::<f32>(),
                 0.0
             )
         );
@@ -968,7 +970,7 @@ fn abi_check_and_status_names() {
         OMRCTL_ERR_ABI
     );
     eprintln!("omrctl-c: sizes {sizes:?}");
-    assert_eq!(sizes, [2304, 64, 124, 664, 1036, 80]);
+    assert_eq!(sizes, [2304, 64, 128, 664, 1064, 112]);
     let mut names = Vec::new();
     for st in 0..=11 {
         // SAFETY: a static NUL-terminated string.

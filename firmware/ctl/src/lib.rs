@@ -88,8 +88,12 @@ impl Preset {
 /// The recommended parameters for `case` on `model`, in f32: computed in f64 and
 /// rounded (`Params::cast`), as the Python bindings do for a `float32` controller, so
 /// that C, Rust firmware and Python agree on every parameter bit.
-pub fn recommended(case: PaperCase, model: &RobotModel<f64>) -> PaperParams<f32> {
-    PaperParams::<f64>::recommended(case, model).cast::<f32>()
+/// A robot the preset cannot serve is refused with the error naming its property.
+pub fn recommended(
+    case: PaperCase,
+    model: &RobotModel<f64>,
+) -> Result<PaperParams<f32>, omrctl_core::ParamError> {
+    Ok(PaperParams::<f64>::recommended(case, model)?.cast::<f32>())
 }
 
 /// The parameters of `preset` for `case`, in f32. The paper's are built in f32
@@ -98,7 +102,12 @@ pub fn recommended(case: PaperCase, model: &RobotModel<f64>) -> PaperParams<f32>
 pub fn params(preset: Preset, case: PaperCase) -> PaperParams<f32> {
     match preset {
         Preset::Paper => PaperParams::<f32>::paper(case),
-        Preset::Recommended => recommended(case, &RobotModel::paper()),
+        Preset::Recommended => match recommended(case, &RobotModel::paper()) {
+            Ok(p) => p,
+            // Section 4's robot is served (a host test runs it); the paper's preset is
+            // the fallback the type asks for.
+            Err(_) => PaperParams::<f32>::paper(case),
+        },
     }
 }
 

@@ -156,7 +156,7 @@ fn params<T: Real>(preset: &str) -> PaperParams<T> {
     if preset == "paper" {
         PaperParams::paper(PaperCase::Case1)
     } else {
-        PaperParams::recommended(PaperCase::Case1, &RobotModel::paper())
+        PaperParams::recommended(PaperCase::Case1, &RobotModel::paper()).unwrap()
     }
 }
 
