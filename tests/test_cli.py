@@ -37,7 +37,10 @@ def test_params_dump_then_check_round_trips(
         assert np.asarray(got[k]).tobytes() == np.asarray(v).tobytes(), k
     assert main(["params", "check", str(path)]) == 0
     out = capsys.readouterr().out.strip()
-    assert out.startswith(f"{path}: ok: {preset} preset, Case {case}") and "0 of 34 parameters differ" in out
+    assert (
+        out.startswith(f"{path}: ok: {preset} preset, Case {case}")
+        and f"0 of {len(omrctl.Params.FIELDS)} parameters differ" in out
+    )
     assert "\n" not in out
 
 

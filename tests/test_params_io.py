@@ -92,7 +92,12 @@ def test_a_file_changes_only_the_keys_it_gives(tmp_path: Path) -> None:
     # the model changed what the preset derives from it (a field the file did not give)
     assert pf.params.g_o != omrctl.Params.recommended(2).g_o
     line = pf.summary()
-    assert "recommended preset, Case 2" in line and "m = 12 kg" in line and "2 of 34" in line and "k_s, u_max" in line
+    assert (
+        "recommended preset, Case 2" in line
+        and "m = 12 kg" in line
+        and f"2 of {len(omrctl.Params.FIELDS)}" in line
+        and "k_s, u_max" in line
+    )
     # a paper file: its seed is that of the random initial estimates
     path.write_text('preset = "paper"\ncase = 1\nseed = 7\n')
     assert_params_identical(load_params(path).params, omrctl.Params.paper(1, seed=7))

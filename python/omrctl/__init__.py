@@ -23,8 +23,10 @@ and is imported on demand.
 
 from ._deprecated import register as _register_deprecated
 from ._omrctl import (
+    GRAVITY,
     NB,
     PAPER_SEED,
+    RECOMMENDED_GRIP_MARGIN,
     BankOutput,
     Controller,
     ControllerBank,
@@ -55,8 +57,10 @@ __all__ = [
     "SimResult",
     "compute_metrics",
     "simulate",
+    "GRAVITY",
     "NB",
     "PAPER_SEED",
+    "RECOMMENDED_GRIP_MARGIN",
     "BankOutput",
     "Controller",
     "ControllerBank",

@@ -25,6 +25,8 @@ __all__ = [
 __version__: str
 PAPER_SEED: int
 NB: int
+GRAVITY: float
+RECOMMENDED_GRIP_MARGIN: float
 
 _F64 = npt.NDArray[np.float64]
 _Bool = npt.NDArray[np.bool_]
@@ -45,7 +47,15 @@ class RobotModel:
 
     FIELDS: ClassVar[tuple[str, ...]]
     def __new__(
-        cls, m: float, J: float, r: float, l: float, a: float | npt.ArrayLike, b: float | npt.ArrayLike
+        cls,
+        m: float,
+        J: float,
+        r: float,
+        l: float,
+        a: float | npt.ArrayLike,
+        b: float | npt.ArrayLike,
+        mu: float = 1.0,
+        load_share: float | npt.ArrayLike | None = None,
     ) -> RobotModel: ...
     @staticmethod
     def paper() -> RobotModel: ...
@@ -58,6 +68,8 @@ class RobotModel:
         l: float = ...,
         a: float | npt.ArrayLike = ...,
         b: float | npt.ArrayLike = ...,
+        mu: float = ...,
+        load_share: float | npt.ArrayLike = ...,
     ) -> RobotModel: ...
     def to_dict(self) -> dict[str, Any]: ...
     @staticmethod
@@ -74,6 +86,16 @@ class RobotModel:
     def a(self) -> _F64: ...
     @property
     def b(self) -> _F64: ...
+    @property
+    def mu(self) -> float: ...
+    @property
+    def load_share(self) -> _F64: ...
+    @property
+    def normal_load(self) -> _F64: ...
+    @property
+    def grip_force(self) -> _F64: ...
+    @property
+    def rim_gain(self) -> _F64: ...
     @property
     def theta_a(self) -> _F64: ...
     @property
@@ -118,6 +140,9 @@ class Params:
         w: float = ...,
         boundary_layer: float = ...,
         u_max: float = ...,
+        f_max: float = ...,
+        rim_gain: float | npt.ArrayLike = ...,
+        rim_damping: float | npt.ArrayLike = ...,
         l: float = ...,
         smooth_switch: bool = ...,
         gamma_1: float = ...,
@@ -177,6 +202,15 @@ class Params:
     @property
     def u_max(self) -> float:
         """u_max > 0 (V, or inf), wheel-voltage limit (D5)."""
+    @property
+    def f_max(self) -> float:
+        """f_max > 0 (N per wheel, or inf), traction limit: the rim forces are scaled so that every |f_i| <= f_max, before the voltage limit (D10)."""
+    @property
+    def rim_gain(self) -> _F64:
+        """a_i/r > 0 (N/V), rim force per volt of each motor: the traction limit's motor model (D10)."""
+    @property
+    def rim_damping(self) -> _F64:
+        """b_i/r^2 >= 0 (N s/m), back-EMF force per rim speed of each motor: the traction limit's motor model (D10)."""
     @property
     def l(self) -> float:
         """l > 0 (m), centre-to-wheel distance in H (6) and Y_a (23)."""
@@ -300,8 +334,14 @@ class Output:
     def dt(self) -> float:
         """Interval since the previous step (0 on the first step)."""
     @property
+    def force_scale(self) -> float:
+        """The traction limit's force scale λ in (0, 1] (1 when it did not act) (D10)."""
+    @property
     def saturated(self) -> bool:
         """True when the voltage limit scaled u down."""
+    @property
+    def traction_limited(self) -> bool:
+        """True when the traction limit f_max scaled the rim forces down (D10)."""
     @property
     def funnel_violated(self) -> bool:
         """True when some |e_i| ≥ x_max ρ_i (on or outside the funnel wall)."""
@@ -400,8 +440,14 @@ class BankOutput:
     def dt(self) -> _F64:
         """Interval since the previous step (0 on the first step)."""
     @property
+    def force_scale(self) -> _F64:
+        """The traction limit's force scale λ in (0, 1] (1 when it did not act) (D10)."""
+    @property
     def saturated(self) -> _Bool:
         """True when the voltage limit scaled u down."""
+    @property
+    def traction_limited(self) -> _Bool:
+        """True when the traction limit f_max scaled the rim forces down (D10)."""
     @property
     def funnel_violated(self) -> _Bool:
         """True when some |e_i| ≥ x_max ρ_i (on or outside the funnel wall)."""

@@ -255,7 +255,9 @@ class BaselineBankOutput:
     s_hat: FloatArray
     eta_hat: FloatArray
     dt: FloatArray
+    force_scale: FloatArray
     saturated: BoolArray
+    traction_limited: BoolArray
     funnel_violated: BoolArray
     gain_capped: BoolArray
     ok: BoolArray
@@ -279,7 +281,9 @@ class BaselineBankOutput:
             s_hat=self.s_hat[i],
             eta_hat=self.eta_hat[i],
             dt=float(self.dt[i]),
+            force_scale=float(self.force_scale[i]),
             saturated=bool(self.saturated[i]),
+            traction_limited=bool(self.traction_limited[i]),
             funnel_violated=bool(self.funnel_violated[i]),
             gain_capped=bool(self.gain_capped[i]),
         )
@@ -301,7 +305,9 @@ class BaselineOutput:
     s_hat: FloatArray
     eta_hat: FloatArray
     dt: float
+    force_scale: float
     saturated: bool
+    traction_limited: bool
     funnel_violated: bool
     gain_capped: bool
 
@@ -327,11 +333,13 @@ class _WorldFrameBank:
         zero3 = np.zeros((self.n, 3))
         zero = np.zeros(self.n)
         nan = np.full(self.n, np.nan)
+        one = np.ones(self.n)
         ok = np.ones(self.n, dtype=np.bool_)
         false = np.zeros(self.n, dtype=np.bool_)
-        for a in (nan3, zero3, zero, nan, ok, false):
+        for a in (nan3, zero3, zero, one, nan, ok, false):
             a.setflags(write=False)
         self._nan3, self._zero3, self._zero, self._nan, self._ok = nan3, zero3, zero, nan, ok
+        self._one = one
         self._false = false
 
     def __len__(self) -> int:
@@ -404,7 +412,9 @@ class _WorldFrameBank:
             s_hat=self._nan3,
             eta_hat=eta,
             dt=np.full(self.n, dt),
+            force_scale=self._one,
             saturated=sat,
+            traction_limited=self._false,
             funnel_violated=np.any(np.abs(e) >= rho, axis=1),
             gain_capped=self._false,
             ok=self._ok,

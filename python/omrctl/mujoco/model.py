@@ -49,6 +49,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from .._omrctl import GRAVITY
 from ..plant import PHI, PlantParams
 from ..plant.params import RobotConstants
 
@@ -60,6 +61,7 @@ __all__ = [
     "RollerGeometry",
     "engine_variants",
     "equivalent_params",
+    "floor_mu",
     "golden_xml",
     "mass_properties",
     "mjcf",
@@ -92,7 +94,10 @@ class ModelOptions:
     and a default; the defaults are the golden model.
 
     Attributes:
-        mu: floor sliding friction coefficient [-] (default 1).
+        mu: floor sliding friction coefficient [-]; None (default) for the robot's own
+            ``mu`` (:attr:`omrctl.RobotModel.mu`, 1 for a robot description without one),
+            so the floor is the one the controller's model describes.  Set it for a floor
+            that differs from the model (e.g. a grip the model overestimates).
         motor_lag: electrical time constant L/R of each motor [s]; 0 for none.
         gear_friction: dry friction torque at each wheel joint [N m]; 0 for none.
         armature: motor rotor inertia reflected to each wheel, J_rotor N^2 for a
@@ -121,7 +126,7 @@ class ModelOptions:
             steady speed in rolling resistance (docs/mujoco.md).
     """
 
-    mu: float = 1.0
+    mu: float | None = None
     motor_lag: float = 0.0
     gear_friction: float = 0.0
     armature: float = 0.0
@@ -140,7 +145,8 @@ class ModelOptions:
     contact_timeconst: float = 0.002
 
     def __post_init__(self) -> None:
-        _positive("mu", self.mu)
+        if self.mu is not None:
+            _positive("mu", self.mu)
         _nonnegative("motor_lag", self.motor_lag)
         _nonnegative("gear_friction", self.gear_friction)
         _nonnegative("armature", self.armature)
@@ -390,13 +396,21 @@ class _Writer:
         self.add(f"</{tag}>")
 
 
+def floor_mu(robot: RobotConstants, options: ModelOptions = ModelOptions()) -> float:
+    """The floor's sliding friction coefficient: :attr:`ModelOptions.mu` when set, else the
+    robot's own ``mu`` (1 for a description without one)."""
+    if options.mu is not None:
+        return options.mu
+    return _positive("robot mu", float(getattr(robot, "mu", 1.0)))
+
+
 def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptions()) -> str:
     """The MJCF text of the robot (default: the paper's constants, :class:`PlantParams`)."""
     robot = robot if robot is not None else PlantParams()
     m, j, r, l, a, b = _robot_floats(robot)
     mp = mass_properties(robot, options)
     geo = mp.rollers
-    g = 9.81
+    g = GRAVITY
     grav = (
         g * math.sin(options.slope) * math.cos(options.slope_direction),
         g * math.sin(options.slope) * math.sin(options.slope_direction),
@@ -433,7 +447,7 @@ def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptio
     w.add('<camera name="overview" pos="0 -1.3 2.1" xyaxes="1 0 0 0 0.85 0.527"/>')
     w.add(
         f'<geom name="floor" type="plane" size="0 0 0.05" material="floor" priority="1" '
-        f'friction="{_f(options.mu)} 0 0" solref="{_f(options.contact_timeconst)} 1" condim="3" '
+        f'friction="{_f(floor_mu(robot, options))} 0 0" solref="{_f(options.contact_timeconst)} 1" condim="3" '
         'contype="0" conaffinity="1"/>'
     )
     w.open(f'<body name="chassis" pos="0 0 {_f(r)}">')

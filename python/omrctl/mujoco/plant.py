@@ -60,6 +60,7 @@ def _robot_key(robot: RobotConstants) -> tuple[float, ...]:
         float(robot.l),
         *(float(v) for v in robot.a),
         *(float(v) for v in robot.b),
+        float(getattr(robot, "mu", 1.0)),
     )
 
 

@@ -56,6 +56,8 @@ class PlantParams:
         l: distance l from the centre to each wheel [m].
         a: motor torque constants a_i of (9) [N m / V].
         b: motor back-EMF/viscous constants b_i of (9) [N m s / rad].
+        mu: tyre-floor friction coefficient [-] (:attr:`omrctl.RobotModel.mu`); plant (11)
+            does not slip and ignores it, the MuJoCo floor takes it.
     """
 
     m: float = 10.0
@@ -64,11 +66,12 @@ class PlantParams:
     l: float = 0.4
     a: Vec3 = (0.2, 0.3, 0.4)
     b: Vec3 = (0.01, 0.015, 0.02)
+    mu: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", vec3(self.a, "a"))
         object.__setattr__(self, "b", vec3(self.b, "b"))
-        for name in ("m", "J", "r", "l"):
+        for name in ("m", "J", "r", "l", "mu"):
             value = float(getattr(self, name))
             object.__setattr__(self, name, value)
             if not (value > 0.0 and math.isfinite(value)):
@@ -90,6 +93,7 @@ class PlantParams:
             l=float(robot.l),
             a=vec3(robot.a, "a"),
             b=vec3(robot.b, "b"),
+            mu=float(getattr(robot, "mu", 1.0)),
         )
 
     def scaled(self, factors: Mapping[str, float | Sequence[float]]) -> PlantParams:

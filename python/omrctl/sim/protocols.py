@@ -76,7 +76,11 @@ class StepOutput(Protocol):
     @property
     def eta_hat(self) -> Vec3Like: ...  # estimate of the unknown dynamics (24)
     @property
+    def force_scale(self) -> float: ...  # traction limit's force scale (D10)
+    @property
     def saturated(self) -> bool: ...  # voltage limit active
+    @property
+    def traction_limited(self) -> bool: ...  # traction limit active (D10)
     @property
     def funnel_violated(self) -> bool: ...  # |e_i| >= rho_i for some i
     @property

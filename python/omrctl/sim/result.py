@@ -54,7 +54,9 @@ class SimResult:
     det: FloatArray
     s_hat: FloatArray
     eta_hat: FloatArray
+    force_scale: FloatArray
     saturated: BoolArray
+    traction_limited: BoolArray
     funnel_violated: BoolArray
     gain_capped: BoolArray
     metrics: Metrics
