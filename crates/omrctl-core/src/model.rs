@@ -41,8 +41,9 @@ pub struct RobotModel<T> {
     pub load_share: Vector3<T>,
 }
 
-/// g (m/s²), the standard gravity the normal loads are computed with.
-pub const GRAVITY: f64 = 9.806_65;
+/// g (m/s²), the gravity the normal loads are computed with: 9.81, the value the
+/// project's MuJoCo model (`omrctl.mujoco`) applies, so the model's grip is the engine's.
+pub const GRAVITY: f64 = 9.81;
 
 impl<T: Real> RobotModel<T> {
     /// Section 4's robot.

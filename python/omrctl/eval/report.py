@@ -501,7 +501,8 @@ def _condition_details(c: Condition) -> str:
         bits.append(
             "MuJoCo robot"
             + (
-                f": μ = {'the model' + chr(39) + 's' if o.mu is None else format(o.mu, 'g')}, motor lag {1000 * o.motor_lag:g} ms, gear friction {o.gear_friction:g} N m"
+                f": μ = {'the model' + chr(39) + 's' if o.mu is None else format(o.mu, 'g')}, "
+                f"motor lag {1000 * o.motor_lag:g} ms, gear friction {o.gear_friction:g} N m"
                 if o
                 else ""
             )
