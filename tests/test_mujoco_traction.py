@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-import omrctl.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headless machine)
+import omrctl.mujoco
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
-import omrctl  # noqa: E402
-from omrctl.mujoco import MujocoPlant  # noqa: E402
+import omrctl
+from omrctl.mujoco import MujocoPlant
 
 
 def _run(params: omrctl.Params, robot: omrctl.RobotModel) -> tuple[omrctl.SimResult, np.ndarray]:
