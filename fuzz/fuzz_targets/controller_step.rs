@@ -390,6 +390,7 @@ fn model(b: &mut Bytes) -> RobotModel<f64> {
     f(&mut m.l);
     m.a.iter_mut().for_each(&mut f);
     m.b.iter_mut().for_each(&mut f);
+    f(&mut m.mu);
     m
 }
 
@@ -520,6 +521,7 @@ fn check_output<T: Fuzzable>(o: &Output<T>, input: &Input<T>, u_max: T) {
         (fin(&o.s_hat), "s_hat"),
         (fin(&o.eta_hat), "eta_hat"),
         (o.dt.is_finite() && o.dt >= T::zero(), "dt"),
+        (o.force_scale > T::zero() && o.force_scale <= T::one(), "force_scale"),
     ] {
         assert!(ok, "{what} not finite: {o:?}");
     }
@@ -529,8 +531,11 @@ fn check_output<T: Fuzzable>(o: &Output<T>, input: &Input<T>, u_max: T) {
     }
     assert!(o.switch >= T::zero() && o.switch <= T::one(), "switch outside [0, 1]: {o:?}");
     assert_eq!(bits3(&o.e), bits3(&(input.xi - input.xi_d)), "e != xi - xi_d: {o:?}");
-    if !o.saturated {
-        assert_eq!(bits3(&o.u), bits3(&(o.u_a + o.u_s)), "unsaturated u != u_a + u_s: {o:?}");
+    if !o.traction_limited {
+        assert!(o.force_scale == T::one(), "force_scale != 1 without the traction limit: {o:?}");
+    }
+    if !o.saturated && !o.traction_limited {
+        assert_eq!(bits3(&o.u), bits3(&(o.u_a + o.u_s)), "unlimited u != u_a + u_s: {o:?}");
     }
 }
 
