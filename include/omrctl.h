@@ -402,7 +402,7 @@ typedef struct {
    */
   float dt;
   /**
-   * The traction limit's force scale λ ∈ (0, 1] (1 when it did not act; deviation D10).
+   * The traction limit's force scale λ ∈ [0, 1] (1 when it did not act; deviation D10).
    */
   float force_scale;
   /**

@@ -521,7 +521,7 @@ fn check_output<T: Fuzzable>(o: &Output<T>, input: &Input<T>, u_max: T) {
         (fin(&o.s_hat), "s_hat"),
         (fin(&o.eta_hat), "eta_hat"),
         (o.dt.is_finite() && o.dt >= T::zero(), "dt"),
-        (o.force_scale > T::zero() && o.force_scale <= T::one(), "force_scale"),
+        (o.force_scale >= T::zero() && o.force_scale <= T::one(), "force_scale"),
     ] {
         assert!(ok, "{what} not finite: {o:?}");
     }

@@ -335,7 +335,7 @@ class Output:
         """Interval since the previous step (0 on the first step)."""
     @property
     def force_scale(self) -> float:
-        """The traction limit's force scale λ in (0, 1] (1 when it did not act) (D10)."""
+        """The traction limit's force scale λ in [0, 1] (1 when it did not act) (D10)."""
     @property
     def saturated(self) -> bool:
         """True when the voltage limit scaled u down."""
@@ -441,7 +441,7 @@ class BankOutput:
         """Interval since the previous step (0 on the first step)."""
     @property
     def force_scale(self) -> _F64:
-        """The traction limit's force scale λ in (0, 1] (1 when it did not act) (D10)."""
+        """The traction limit's force scale λ in [0, 1] (1 when it did not act) (D10)."""
     @property
     def saturated(self) -> _Bool:
         """True when the voltage limit scaled u down."""

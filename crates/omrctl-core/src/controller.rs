@@ -59,7 +59,7 @@ pub struct Output<T> {
     pub eta_hat: Vector3<T>,
     /// Interval since the previous step (0 on the first step, when nothing is adapted).
     pub dt: T,
-    /// The traction limit's force scale λ ∈ (0, 1] (1 when it did not act).
+    /// The traction limit's force scale λ ∈ [0, 1] (1 when it did not act).
     pub force_scale: T,
     /// `true` when the voltage limit scaled `u` down.
     pub saturated: bool,
@@ -92,7 +92,7 @@ macro_rules! for_each_output {
             s_hat: vec3 = "The serial-parallel model state ŝ, eq (35).",
             eta_hat: vec3 = "The estimate η̂ of the unknown dynamics (24): the FLS output ϑ̂_bᵀ Y_b plus the prior's known damping term.",
             dt: scalar = "Interval since the previous step (0 on the first step).",
-            force_scale: scalar = "The traction limit's force scale λ in (0, 1] (1 when it did not act) (D10).",
+            force_scale: scalar = "The traction limit's force scale λ in [0, 1] (1 when it did not act) (D10).",
             saturated: flag = "True when the voltage limit scaled u down.",
             traction_limited: flag = "True when the traction limit f_max scaled the rim forces down (D10).",
             funnel_violated: flag = "True when some |e_i| ≥ x_max ρ_i (on or outside the funnel wall).",

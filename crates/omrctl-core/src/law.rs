@@ -141,9 +141,10 @@ pub fn saturate<T: Real>(u: &Vector3<T>, u_max: T) -> (Vector3<T>, T, bool) {
 /// (`rim_gain` = k, `back_emf` = e, the back-EMF force at the sampled wheel speeds). If some
 /// `|f_i| > f_max`, the force vector is scaled by `λ = f_max / max_i |f_i|` (its direction
 /// kept, as the voltage limit keeps the voltage's) and the voltages that give it are
-/// returned, `u_i' = (λ f_i + e_i) / k_i`. Returns the voltages, λ ∈ (0, 1] and whether
-/// the limit acted. With `f_max = +∞` (or a non-finite force) it returns `u` itself,
-/// bit for bit, and λ = 1.
+/// returned, `u_i' = (λ f_i + e_i) / k_i`. Returns the voltages, λ ∈ [0, 1] (0 only when
+/// the commanded force is so large that `f_max / max |f_i|` underflows) and whether the
+/// limit acted. With `f_max = +∞` it returns `u` itself, bit for bit, and λ = 1; a
+/// non-finite force gives non-finite voltages, which the step rejects (`Overflow`).
 #[inline]
 pub fn traction_limit<T: Real>(
     u: &Vector3<T>,

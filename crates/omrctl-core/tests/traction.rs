@@ -201,7 +201,7 @@ proptest! {
         let f = k.component_mul(&u) - e;
         let (v, lambda, on) = traction_limit(&u, &k, &e, f_max);
         let g = k.component_mul(&v) - e;
-        prop_assert!(lambda > 0.0 && lambda <= 1.0);
+        prop_assert!(lambda > 0.0 && lambda <= 1.0); // (0 needs an underflowing ratio)
         prop_assert_eq!(on, f.amax() > f_max);
         let tol = 1e-12 * (f.amax() + e.amax() + 1.0);
         prop_assert!((g - f * lambda).amax() <= tol, "{g} {f} {lambda}");

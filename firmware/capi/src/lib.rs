@@ -172,7 +172,7 @@ pub struct omrctl_output {
     pub eta_hat: [f32; 3],
     /// Interval since the previous step (s; 0 on the first step, when nothing is adapted).
     pub dt: f32,
-    /// The traction limit's force scale λ ∈ (0, 1] (1 when it did not act; deviation D10).
+    /// The traction limit's force scale λ ∈ [0, 1] (1 when it did not act; deviation D10).
     pub force_scale: f32,
     /// The voltage limit scaled `u` down.
     pub saturated: bool,
