@@ -230,3 +230,34 @@ proptest! {
         prop_assert_eq!(v.map(f64::to_bits), u.map(f64::to_bits));
     }
 }
+
+/// After a traction-limited step the adaptation is frozen, as after a saturated one (the
+/// guard's choice, measured in `docs/derivation.md` §10); with the limit off the same
+/// steps adapt. The voltage limit is off in both, so only the traction limit can freeze.
+#[test]
+fn a_traction_limited_step_freezes_the_adaptation() {
+    let model = RobotModel::<f64>::paper();
+    let base = PaperParams::recommended(PaperCase::Case1, &model).unwrap();
+    let input = |dt: f64| omrctl_core::Input {
+        dt,
+        xi: Vector3::new(0.1, 0.0, 0.0),
+        xi_dot: Vector3::zeros(),
+        xi_d: Vector3::zeros(),
+        xi_d_dot: Vector3::zeros(),
+        xi_d_ddot: Vector3::zeros(),
+    };
+    let mut moved = Vec::new();
+    for f_max in [2.0, f64::INFINITY] {
+        let mut p = base;
+        p.law.u_max = f64::INFINITY;
+        p.law.f_max = f_max;
+        let mut c = Controller::new(p).unwrap();
+        let first = c.step(&input(0.0)).unwrap();
+        assert_eq!(first.traction_limited, f_max.is_finite());
+        let before = c.snapshot().est;
+        let second = c.step(&input(1e-3)).unwrap();
+        assert!(!second.saturated);
+        moved.push(c.snapshot().est.theta_a_hat != before.theta_a_hat);
+    }
+    assert_eq!(moved, [false, true]);
+}
