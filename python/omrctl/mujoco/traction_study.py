@@ -45,11 +45,49 @@ def run_one(params: omrctl.Params, robot: omrctl.RobotModel, options: ModelOptio
     }
 
 
+def size_axis() -> dict[str, omrctl.RobotModel]:
+    """The robot-size axis with unequal motors, as ``tests/traction.rs`` states it (motor
+    constants: b_i = 0.05 a_i, as Section 4's motors)."""
+    p = omrctl.RobotModel.paper()
+
+    def robot(m: float, j: float, r: float, l: float, a: tuple[float, float, float]) -> omrctl.RobotModel:
+        return p.replace(m=m, J=j, r=r, l=l, a=np.asarray(a), b=0.05 * np.asarray(a))
+
+    return {
+        "2.5 kg": robot(2.5, 0.02, 0.03, 0.12, (0.04, 0.05, 0.06)),
+        "compact 10 kg": robot(10.0, 0.15, 0.05, 0.2, (0.2, 0.3, 0.4)),
+        "60 kg": robot(60.0, 4.0, 0.1, 0.45, (1.2, 1.5, 1.8)),
+        "Section 4 + 30 kg": p.replace(m=40.0, J=0.85),
+    }
+
+
+def sizes(seconds: float) -> list[dict[str, Any]]:
+    """The recommended preset on each robot of :func:`size_axis`, on MuJoCo with its own
+    constants and floor (mu = 1), both cases."""
+    rows = []
+    for name, robot in size_axis().items():
+        for case in (1, 2):
+            r = {
+                "robot": name,
+                "case": case,
+                **run_one(omrctl.Params.recommended(case, robot), robot, ModelOptions(), seconds),
+            }
+            rows.append(r)
+            print(json.dumps(r), flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--out", type=Path, default=None, help="write the figures as JSON here")
+    ap.add_argument("--sizes", action="store_true", help="run the robot-size axis instead")
     args = ap.parse_args(argv)
+    if args.sizes:
+        out = sizes(args.seconds)
+        if args.out is not None:
+            args.out.write_text(json.dumps(out, indent=1))
+        return 0
     rows: list[dict[str, Any]] = []
     for name, opt in engine_variants().items():
         assert opt.mu is not None
