@@ -278,8 +278,8 @@ mod tests {
             assert_eq!(params_to_words(&q), w);
             assert_eq!(q, p);
         }
-        // 11 funnel + 9 law + 6 adapt + 3 guard + 60 prior + 153 init + 16 fls words.
-        assert_eq!(PARAM_WORDS, 258);
+        // 11 funnel + 16 law + 6 adapt + 3 guard + 60 prior + 153 init + 16 fls words.
+        assert_eq!(PARAM_WORDS, 265);
     }
 
     #[test]
@@ -301,11 +301,11 @@ mod tests {
     fn bad_codes_name_the_field() {
         let p = params(Preset::Paper, PaperCase::Case1);
         let mut w = params_to_words(&p);
-        // realisation is the 25th word: 11 funnel, 9 law, gamma_1..beta (4).
-        assert_eq!(w[24], kinds::realisation::IMPLICIT);
-        w[24] = 7;
+        // realisation is the 32nd word: 11 funnel, 16 law, gamma_1..beta (4).
+        assert_eq!(w[31], kinds::realisation::IMPLICIT);
+        w[31] = 7;
         assert_eq!(params_from_words(&w).unwrap_err().0, "realisation");
-        w[24] = 0;
+        w[31] = 0;
         w[10] = 2; // prescribed_performance
         assert_eq!(
             params_from_words(&w).unwrap_err().0,
@@ -313,7 +313,7 @@ mod tests {
         );
         let r = params(Preset::Recommended, PaperCase::Case1);
         assert_eq!(r.adapt.leak, Leak::Prior);
-        assert_eq!(params_to_words(&r)[25], kinds::leak::PRIOR);
+        assert_eq!(params_to_words(&r)[32], kinds::leak::PRIOR);
         assert_eq!(
             kinds::realisation::to_c(&Realisation::ForwardEuler),
             kinds::realisation::FORWARD_EULER

@@ -19,7 +19,7 @@
 //!   u32    paper case (1 or 2)
 //!   u32    preset (0 = Params::paper, 1 = Params::recommended on RobotModel::paper)
 //!   f32    tick period (s)
-//!   u32    parameter words P (258)
+//!   u32    parameter words P (265)
 //! P words: the run's parameters, every field of the core's table in its order
 //!   (codec::params_to_words: f32 bits, flags 0/1, enums as the C codes)
 //! N records of 19 words:
