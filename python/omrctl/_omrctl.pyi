@@ -19,6 +19,8 @@ __all__ = [
     "Snapshot",
     "PAPER_SEED",
     "NB",
+    "GRAVITY",
+    "RECOMMENDED_GRIP_MARGIN",
     "__version__",
 ]
 
