@@ -4,6 +4,7 @@ are in docs/RELIABILITY.md, "Faults")."""
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pytest
@@ -135,16 +136,26 @@ def test_a_one_sample_encoder_glitch_of_1_m() -> None:
     _run(_by_name("glitch"), "paper")
 
 
-@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("preset", [*PRESETS, "recommended, f_max inf"])
 def test_a_brown_out_during_a_push_leaves_the_funnel_and_recovers(preset: str) -> None:
     """±6 V for 2 s with a 100 N × 0.2 s push in it (12 V keeps that push inside the
-    funnel). Measured: back inside 1.01 s (paper) and 0.90 s (recommended) after t_f;
-    asserted within 1.5 s and inside for the last 2 s."""
-    tr, s = _run(_by_name("brownout_push"), preset)
+    funnel). Measured: back inside 1.01 s (paper) and 0.90 s (the recommended preset
+    without its traction limit) after t_f; asserted within 1.5 s and inside for the last
+    2 s. With the limit the recommended preset pushes back with at most 0.8 × the grip per
+    wheel (26 N against the 100 N push): measured back inside after 2.14 s; asserted
+    within 3 s and inside for the last 1 s."""
+    if preset == "recommended, f_max inf":
+        params = omrctl.Params.recommended(1).replace(f_max=math.inf)
+        tr = faults.run(_by_name("brownout_push"), duration=DURATION, params=params)
+        s = faults.summarise(tr, faults.run(None, duration=DURATION, params=params), U_MAX, tail=2.0)
+    else:
+        tr, s = _run(_by_name("brownout_push"), preset)
     w = (tr.t >= T_F) & (tr.t < T_F + 2.0)
     assert np.abs(tr.u_plant[w]).max() <= 6.0 and np.abs(tr.u[w]).max() > 6.0
-    assert s["peak_ratio"] > 1.0 and 0.0 < s["reenter"] < 1.5
-    assert (tr.ratio[tr.t >= DURATION - 2.0] < 1.0).all()
+    # With the limit: back inside before the run ends, and inside for its last second.
+    limit, last = (1.5, 2.0) if preset != "recommended" else (DURATION - T_F - 1.0, 1.0)
+    assert s["peak_ratio"] > 1.0 and 0.0 < s["reenter"] < limit  # type: ignore[operator]
+    assert (tr.ratio[tr.t >= DURATION - last] < 1.0).all()
 
 
 def test_a_stalled_wheel_has_zero_speed_and_the_funnel_holds() -> None:

@@ -136,7 +136,7 @@ BAD = [
     # (file text, what the message must contain after the file's name)
     ("[params]\nk_ss = 1.0\n", "[params]: unknown key `k_ss` (did you mean `k_s`?)"),
     ("[params]\nk_s = 2.0\nzzz = 1.0\n", "[params]: unknown key `zzz` (known: rho_0,"),
-    ("[model]\nmass = 1.0\n", "[model]: unknown key `mass` (known: m, J, r, l, a, b)"),
+    ("[model]\nmass = 1.0\n", f"[model]: unknown key `mass` (known: {', '.join(omrctl.RobotModel.FIELDS)})"),
     ('presett = "paper"\n', "top level: unknown key `presett` (did you mean `preset`?)"),
     ('[params]\nk_s = "fast"\n', "[params] `k_s` must be a number or a list of numbers, got the string 'fast'"),
     ("[params]\nk_s = true\n", "[params] `k_s` must be a number or a list of numbers, got a bool"),
