@@ -32,6 +32,8 @@ class DummyOut:
     saturated: bool
     funnel_violated: bool
     gain_capped: bool
+    force_scale: float = 1.0
+    traction_limited: bool = False
 
 
 class ComputedTorquePD:
