@@ -291,7 +291,17 @@ struct Derived<T> {
     grids: [Grid<T>; 2],
     /// The traction limit is on (`f_max` finite).
     traction: bool,
+    /// `f_max (1 − TRACTION_HELD)`: the guard reads the last step as traction-limited when
+    /// the held voltage's force at the new sample's wheel speeds reaches it.
+    f_held: T,
 }
+
+/// The relative margin by which the held voltage's rim force, re-evaluated at the next
+/// sample's wheel speeds, may fall below `f_max` and still count as a traction-limited
+/// step for the guard (D8, D10). The wheel speeds move by `a·dt` in one interval (a few
+/// mm/s at the grip-limited acceleration and 1 kHz), which moves the force by far less than
+/// 1 % of the grip.
+pub const TRACTION_HELD: f64 = 0.01;
 
 impl<T: Real> Derived<T> {
     fn of<F: FuzzyBasis<T, NB>, const NB: usize>(p: &Params<T, F, NB>) -> Self {
@@ -307,6 +317,7 @@ impl<T: Real> Derived<T> {
                 && p.prior.eta_rim_damping.iter().any(|x| *x != T::zero()),
             grids: p.fls.grids(),
             traction: p.law.f_max.is_finite(),
+            f_held: p.law.f_max * c::<T>(1.0 - TRACTION_HELD),
         }
     }
 }
@@ -489,7 +500,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             p.funnel.x_max,
         );
         let reg = self.regressors(input);
-        let mode = self.mode(&funnel_tr);
+        let mode = self.mode(&funnel_tr, &reg);
         let plain;
         let tr = if p.funnel.prescribed_performance && mode != Mode::Recovering {
             &funnel_tr
@@ -611,7 +622,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
 
     /// Phase 2: the guard's mode (D8) from the funnel transform (16)–(23).
     #[inline(always)]
-    fn mode(&self, funnel_tr: &Transformed<T>) -> Mode {
+    fn mode(&self, funnel_tr: &Transformed<T>, reg: &Regressors<T>) -> Mode {
         let p = &self.params;
         // Near the wall (with `recovery`): adaptation frozen. On or outside it: the plain
         // surface and the sliding-mode term alone (D8).
@@ -619,12 +630,26 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         if guarded && funnel_tr.violated {
             Mode::Recovering
         } else if guarded
-            && (amax3(&funnel_tr.x) >= p.guard.x_freeze || amax3(&self.state.u_prev) >= p.law.u_max)
+            && (amax3(&funnel_tr.x) >= p.guard.x_freeze
+                || amax3(&self.state.u_prev) >= p.law.u_max
+                || self.held_at_traction_limit(reg))
         {
             Mode::Frozen
         } else {
             Mode::Nominal
         }
+    }
+
+    /// The held voltage `u_prev` was traction-limited (D10): its rim force at this
+    /// sample's wheel speeds reaches `f_max (1 − TRACTION_HELD)` on some wheel. Never with
+    /// the limit off.
+    #[inline(always)]
+    fn held_at_traction_limit(&self, reg: &Regressors<T>) -> bool {
+        if !self.derived.traction {
+            return false;
+        }
+        let f = self.state.u_prev.component_mul(&self.params.law.rim_gain) - reg.back_emf;
+        amax3(&f) >= self.derived.f_held
     }
 
     /// Phase 3: `Y_aᵀ(θ)` (23), `H(θ)` (6) and the prior's known part of η (the basis

@@ -473,8 +473,9 @@ pub const RECOMMENDED_BOX: (f64, f64) = (0.4, 2.5);
 
 /// The traction limit of [`Params::recommended`] as a share of the model's smallest wheel
 /// grip `μ N_i` (D10): the rest covers the load moved between the wheels by acceleration
-/// and a model grip up to 25 % above the floor's (`docs/derivation.md` §10, where 0.7 and
-/// 0.9 are measured against it on the robot-size axis).
+/// and a model grip up to 25 % above the floor's (`docs/derivation.md` §10). 0.7 left the
+/// funnel on the 2.5 kg robot of the size axis in Case 2 (max |e|/ρ 1.007); 0.8 holds it
+/// on every robot of the axis.
 pub const RECOMMENDED_GRIP_MARGIN: f64 = 0.8;
 
 /// `(g, b)`: the lower bound g_o of (29) and the upper bound b_max of D4 for `model`, valid

@@ -231,10 +231,11 @@ proptest! {
     }
 }
 
-/// The adaptation goes on through traction-limited steps (the guard's choice, measured in
-/// `docs/derivation.md` §10), and is frozen after a saturated step, as before.
+/// After a traction-limited step the adaptation is frozen, as after a saturated one (the
+/// guard's choice, measured in `docs/derivation.md` §10); with the limit off the same
+/// steps adapt. The voltage limit is off in both, so only the traction limit can freeze.
 #[test]
-fn a_traction_limited_step_adapts_and_a_saturated_one_freezes() {
+fn a_traction_limited_step_freezes_the_adaptation() {
     let model = RobotModel::<f64>::paper();
     let base = PaperParams::recommended(PaperCase::Case1, &model).unwrap();
     let input = |dt: f64| omrctl_core::Input {
@@ -246,20 +247,17 @@ fn a_traction_limited_step_adapts_and_a_saturated_one_freezes() {
         xi_d_ddot: Vector3::zeros(),
     };
     let mut moved = Vec::new();
-    // (f_max, u_max): the traction limit alone, then the voltage limit alone.
-    for (f_max, u_max) in [(2.0, f64::INFINITY), (f64::INFINITY, 1.0)] {
+    for f_max in [2.0, f64::INFINITY] {
         let mut p = base;
-        p.law.u_max = u_max;
+        p.law.u_max = f64::INFINITY;
         p.law.f_max = f_max;
         let mut c = Controller::new(p).unwrap();
         let first = c.step(&input(0.0)).unwrap();
-        assert_eq!(
-            (first.traction_limited, first.saturated),
-            (f_max.is_finite(), u_max.is_finite())
-        );
+        assert_eq!(first.traction_limited, f_max.is_finite());
         let before = c.snapshot().est;
-        c.step(&input(1e-3)).unwrap();
+        let second = c.step(&input(1e-3)).unwrap();
+        assert!(!second.saturated);
         moved.push(c.snapshot().est.theta_a_hat != before.theta_a_hat);
     }
-    assert_eq!(moved, [true, false]);
+    assert_eq!(moved, [false, true]);
 }

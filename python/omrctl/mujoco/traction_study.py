@@ -82,9 +82,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--out", type=Path, default=None, help="write the figures as JSON here")
     ap.add_argument("--sizes", action="store_true", help="run the robot-size axis instead")
-    ap.add_argument(
-        "--recommended-only", action="store_true", help="only the recommended preset's runs (the others do not change)"
-    )
     args = ap.parse_args(argv)
     if args.sizes:
         out = sizes(args.seconds)
@@ -102,8 +99,6 @@ def main(argv: list[str] | None = None) -> int:
                 "recommended, f_max inf": rec.replace(f_max=math.inf),
                 "paper": omrctl.Params.paper(case),
             }
-            if args.recommended_only:
-                runs = {"recommended": rec}
             for label, p in runs.items():
                 r = {"variant": name, "case": case, "preset": label, **run_one(p, robot, opt, args.seconds)}
                 rows.append(r)
