@@ -14,8 +14,11 @@ from omrctl.params_io import dump_params, parse_params, preset_file
 
 
 def test_the_grip_follows_the_mass_and_mu() -> None:
-    paper = omrctl.RobotModel.paper()
-    assert paper.mu == 1.0
+    # Section 4's robot never slips (the non-slip condition of (10)); a real floor's mu
+    # gives the grip.
+    assert omrctl.RobotModel.paper().mu == math.inf
+    assert np.all(np.isinf(omrctl.RobotModel.paper().grip_force))
+    paper = omrctl.RobotModel.paper().replace(mu=1.0)
     np.testing.assert_allclose(paper.load_share, [1 / 3] * 3)
     np.testing.assert_allclose(paper.normal_load, [10 * omrctl.GRAVITY / 3] * 3)
     heavy = paper.replace(m=30.0, mu=0.5)
@@ -35,9 +38,10 @@ def test_a_bad_grip_is_refused_by_name(change: dict[str, object], field: str) ->
 
 @pytest.mark.parametrize("change", [{"m": 30.0}, {"m": 50.0}, {"J": 0.2}, {"J": 0.05}])
 def test_the_recommended_preset_serves_robots_unlike_the_papers(change: dict[str, float]) -> None:
-    model = omrctl.RobotModel.paper().replace(**change)  # type: ignore[arg-type]
+    model = omrctl.RobotModel.paper().replace(mu=1.0, **change)  # type: ignore[arg-type]
     p = omrctl.Params.recommended(1, model)
     assert p.g_o > 0 and p.b_max > p.g_o
+    assert math.isfinite(p.f_max)
     assert p.f_max == pytest.approx(omrctl.RECOMMENDED_GRIP_MARGIN * min(model.grip_force))
     omrctl.Controller(p)
 
@@ -51,6 +55,8 @@ def test_a_robot_that_cannot_be_served_names_its_property() -> None:
 def test_the_paper_preset_has_no_limit_and_the_outputs_report_it() -> None:
     p = omrctl.Params.paper(1)
     assert p.f_max == math.inf
+    # So has the recommended preset of a robot that never slips (Section 4's).
+    assert omrctl.Params.recommended(1, omrctl.RobotModel.paper()).f_max == math.inf
     c = omrctl.Controller(p)
     out = c.step(0.0, (0.1, 0.1, 0.1), (0, 0, 0), (0.5, 0, 0), (0, 0.2, 0), (-0.08, 0, 0))
     assert not out.traction_limited and out.force_scale == 1.0

@@ -29,9 +29,11 @@ pub struct RobotModel<T> {
     /// Paper: 0.01, 0.015, 0.02.
     pub b: Vector3<T>,
     /// μ > 0, the tyre–floor (roller–floor) sliding friction coefficient: wheel i can
-    /// push on the floor with at most `μ N_i` ([`RobotModel::grip_force`]). Not in the
-    /// paper, whose plant (11) assumes no slip; default 1.0 (rubber on a dry floor, the
-    /// project's MuJoCo floor).
+    /// push on the floor with at most `μ N_i` ([`RobotModel::grip_force`]); `+∞` for
+    /// wheels that never slip. Section 4's robot has `+∞`: the paper's (10) assumes the
+    /// non-slip condition, and its plant (11) cannot slip. Give a real robot the μ of
+    /// its floor (about 1 for rubber on a dry floor, the project's MuJoCo floor), and
+    /// [`crate::Params::recommended`] limits its rim forces to what the grip carries.
     pub mu: T,
     /// The share of the robot's weight `m g` that wheel i carries, `N_i = share_i · m g`
     /// ([`RobotModel::normal_load`], `g` = [`GRAVITY`]). Kept as a share, not in newtons,
@@ -55,7 +57,7 @@ impl<T: Real> RobotModel<T> {
             l: c(0.4),
             a: Vector3::new(c(0.2), c(0.3), c(0.4)),
             b: Vector3::new(c(0.01), c(0.015), c(0.02)),
-            mu: c(1.0),
+            mu: c(f64::INFINITY),
             load_share: Vector3::repeat(c(1.0 / 3.0)),
         }
     }
@@ -72,7 +74,7 @@ impl<T: Real> RobotModel<T> {
             check::positive(self.a[i], A[i])?;
             check::non_negative(self.b[i], B[i])?;
         }
-        check::positive(self.mu, "model.mu")?;
+        check::positive_or_inf(self.mu, "model.mu")?;
         const S: [&str; 3] = [
             "model.load_share[0]",
             "model.load_share[1]",
@@ -213,6 +215,10 @@ mod tests {
         let mut m = RobotModel::<f64>::paper();
         m.mu = 0.0;
         assert_eq!(m.validate().unwrap_err().field, "model.mu");
+        m.mu = f64::NEG_INFINITY;
+        assert_eq!(m.validate().unwrap_err().field, "model.mu");
+        m.mu = f64::NAN;
+        assert_eq!(m.validate().unwrap_err().field, "model.mu");
         m.mu = 0.8;
         m.load_share[1] = 1.5;
         assert_eq!(m.validate().unwrap_err().field, "model.load_share[1]");
@@ -224,6 +230,8 @@ mod tests {
     #[test]
     fn grip_follows_the_mass() {
         let mut m = RobotModel::<f64>::paper();
+        assert!(m.mu.is_infinite() && m.grip_force().iter().all(|f| *f == f64::INFINITY));
+        m.mu = 1.0;
         assert_relative_eq!(m.grip_force(), Vector3::repeat(10.0 * GRAVITY / 3.0));
         m.m = 30.0;
         m.mu = 0.5;

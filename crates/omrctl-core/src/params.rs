@@ -300,6 +300,15 @@ pub(crate) mod check {
         }
     }
 
+    /// `+∞`, or [`positive`] (NaN and `−∞` are refused).
+    pub fn positive_or_inf<T: Real>(x: T, field: &'static str) -> Result<(), ParamError> {
+        if x > T::zero() && !x.is_finite() {
+            Ok(())
+        } else {
+            positive(x, field)
+        }
+    }
+
     /// Bounded, and in `[1/PARAM_LIMIT, PARAM_LIMIT]`.
     pub fn positive<T: Real>(x: T, field: &'static str) -> Result<(), ParamError> {
         bounded(x, field)?;
@@ -424,7 +433,9 @@ impl<T: Real> PaperParams<T> {
                  or too strong for this mass, inertia and wheel",
             ));
         }
-        if !in_range(grip) {
+        // An infinite grip (the non-slip condition of (10)) leaves the limit off.
+        let no_limit = grip > T::zero() && !grip.is_finite();
+        if !no_limit && !in_range(grip) {
             return Err(ParamError::new(
                 "model.mu",
                 "the wheels' grip μ N_i leaves [1e-6, 1e6] N: no traction limit can be set",

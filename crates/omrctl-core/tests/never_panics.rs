@@ -63,10 +63,12 @@ proptest! {
     #[test]
     fn step_never_panics_nor_emits_nan(inputs in proptest::collection::vec(input(), 1..40)) {
         let model = omrctl_core::RobotModel::paper();
+        let dry = omrctl_core::RobotModel { mu: 1.0, ..model };
         for p in [
             PaperParams::<f64>::paper(PaperCase::Case1),
             PaperParams::<f64>::paper(PaperCase::Case2),
             PaperParams::<f64>::recommended(PaperCase::Case2, &model).unwrap(),
+            PaperParams::<f64>::recommended(PaperCase::Case2, &dry).unwrap(),
         ] {
             let mut c = Controller::new(p).unwrap();
             for i in &inputs {

@@ -20,10 +20,15 @@ fn input(k: usize) -> Input<f64> {
 
 #[test]
 fn step_does_not_allocate() {
-    // The paper's law, and the recommended one (prior, projection, known damping term).
+    // The paper's law, and the recommended one (prior, projection, known damping term) for
+    // a robot with a finite grip, so that the traction limit runs too.
     let p = PaperParams::<f64>::paper(PaperCase::Case1);
-    let pf = PaperParams::<f32>::recommended(PaperCase::Case2, &omrctl_core::RobotModel::paper())
-        .unwrap();
+    let dry = omrctl_core::RobotModel {
+        mu: 1.0,
+        ..omrctl_core::RobotModel::paper()
+    };
+    let pf = PaperParams::<f32>::recommended(PaperCase::Case2, &dry).unwrap();
+    assert!(pf.law.f_max.is_finite());
     // The counter itself must work: a Vec allocates.
     let probe = measure(|| drop(std::hint::black_box(Vec::<u8>::with_capacity(16))));
     assert_eq!(probe.count_total, 1, "counting allocator not active");

@@ -12,7 +12,11 @@ use proptest::prelude::*;
 /// `docs/derivation.md` §10): b_i/a_i = 0.05 V s/rad as for Section 4's motors, and the
 /// stall rim force at 12 V, 12 a_i/r, one to three times the wheel's grip.
 pub fn size_axis() -> Vec<(&'static str, RobotModel<f64>)> {
-    let p = RobotModel::<f64>::paper();
+    // Rubber on a dry floor: a finite grip, so that the traction limit acts.
+    let p = RobotModel {
+        mu: 1.0,
+        ..RobotModel::<f64>::paper()
+    };
     let motors = |a: [f64; 3]| (Vector3::from(a), Vector3::from(a) * 0.05);
     let robot = |m: f64, j: f64, r: f64, l: f64, a: [f64; 3]| {
         let (a, b) = motors(a);
@@ -145,7 +149,10 @@ fn every_robot_of_the_size_axis_gets_a_preset_that_holds_the_funnel() {
 /// controller gain.
 #[test]
 fn a_robot_that_cannot_be_served_is_refused_by_its_property() {
-    let p = RobotModel::<f64>::paper();
+    let p = RobotModel {
+        mu: 1.0,
+        ..RobotModel::<f64>::paper()
+    };
     let weak = RobotModel {
         a: Vector3::new(1e-6, 1e-6, 1e-6),
         ..p
@@ -178,9 +185,21 @@ fn a_robot_that_cannot_be_served_is_refused_by_its_property() {
 fn the_paper_preset_has_no_traction_limit() {
     let p = PaperParams::<f64>::paper(PaperCase::Case1);
     assert_eq!(p.law.f_max, f64::INFINITY);
+    // Section 4's robot never slips (μ = ∞): no limit, the preset as before it existed.
     let q = PaperParams::recommended(PaperCase::Case1, &RobotModel::<f64>::paper()).unwrap();
+    assert_eq!(q.law.f_max, f64::INFINITY);
+    // The same robot on a real floor gets the grip's limit.
+    let dry = RobotModel {
+        mu: 1.0,
+        ..RobotModel::<f64>::paper()
+    };
+    let q = PaperParams::recommended(PaperCase::Case1, &dry).unwrap();
     assert!(q.law.f_max.is_finite());
-    assert_eq!(q.law.rim_gain, RobotModel::<f64>::paper().rim_gain());
+    assert_eq!(
+        q.law.f_max,
+        omrctl_core::RECOMMENDED_GRIP_MARGIN * dry.grip_force().min()
+    );
+    assert_eq!(q.law.rim_gain, dry.rim_gain());
 }
 
 fn v3(r: f64) -> impl Strategy<Value = Vector3<f64>> {
@@ -236,7 +255,10 @@ proptest! {
 /// steps adapt. The voltage limit is off in both, so only the traction limit can freeze.
 #[test]
 fn a_traction_limited_step_freezes_the_adaptation() {
-    let model = RobotModel::<f64>::paper();
+    let model = RobotModel {
+        mu: 1.0,
+        ..RobotModel::<f64>::paper()
+    };
     let base = PaperParams::recommended(PaperCase::Case1, &model).unwrap();
     let input = |dt: f64| omrctl_core::Input {
         dt,

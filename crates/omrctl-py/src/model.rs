@@ -81,7 +81,8 @@ impl PyRobotModel {
     }
 
     /// Section 4's robot: m = 10, J = 0.5, r = 0.05, l = 0.4, a = (0.2, 0.3, 0.4),
-    /// b = (0.01, 0.015, 0.02), and (not in the paper) mu = 1, load_share = 1/3 each.
+    /// b = (0.01, 0.015, 0.02), and (not in the paper) mu = inf (the non-slip condition of (10): Section 4's
+    /// robot never slips), load_share = 1/3 each.
     #[staticmethod]
     fn paper() -> Self {
         Self {

@@ -28,6 +28,7 @@ from typing import Literal
 
 import numpy as np
 
+from .._omrctl import GRAVITY, RobotModel
 from .._typing import FloatArray
 from ..plant import Plant, PlantParams
 from ..plant.params import RobotConstants
@@ -38,15 +39,15 @@ DEFAULT_MU = 0.5
 """Default floor friction coefficient the plan assumes (rubber rollers on a dusty floor
 are 0.5-0.8; the default is on the safe side)."""
 
-GRAVITY = 9.81
-
 Kind = Literal["multisine", "prbs"]
 
 
 def wheel_force_limit(robot: RobotConstants, mu: float) -> float:
-    """The largest rim force one wheel can transmit without slipping [N]: ``mu`` times its
-    normal load, the weight shared equally by the three wheels, ``mu m g / 3``."""
-    return float(mu) * float(robot.m) * GRAVITY / 3.0
+    """The largest rim force every wheel can transmit without slipping [N] on a floor of
+    ``mu``: the smallest wheel grip of :meth:`omrctl.RobotModel.grip_force`, ``mu`` times
+    the wheel's share of m g (``mu m g / 3`` for a robot that states no load shares)."""
+    model = robot if isinstance(robot, RobotModel) else RobotModel(robot.m, robot.J, robot.r, robot.l, robot.a, robot.b)
+    return float(min(model.replace(mu=float(mu)).grip_force))
 
 
 @dataclass(frozen=True)

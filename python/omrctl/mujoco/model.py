@@ -54,6 +54,7 @@ from ..plant import PHI, PlantParams
 from ..plant.params import RobotConstants
 
 __all__ = [
+    "DEFAULT_FLOOR_MU",
     "GOLDEN_XML",
     "MassProperties",
     "ModelOptions",
@@ -95,8 +96,9 @@ class ModelOptions:
 
     Attributes:
         mu: floor sliding friction coefficient [-]; None (default) for the robot's own
-            ``mu`` (:attr:`omrctl.RobotModel.mu`, 1 for a robot description without one),
-            so the floor is the one the controller's model describes.  Set it for a floor
+            ``mu`` (:attr:`omrctl.RobotModel.mu`), so the floor is the one the
+            controller's model describes, or :data:`DEFAULT_FLOOR_MU` for a robot that
+            claims never to slip (``mu = inf``, Section 4's robot) or states no ``mu``.  Set it for a floor
             that differs from the model (e.g. a grip the model overestimates).
         motor_lag: electrical time constant L/R of each motor [s]; 0 for none.
         gear_friction: dry friction torque at each wheel joint [N m]; 0 for none.
@@ -396,12 +398,18 @@ class _Writer:
         self.add(f"</{tag}>")
 
 
+DEFAULT_FLOOR_MU = 1.0
+"""The engine's floor for a robot that states no finite grip: rubber on a dry floor."""
+
+
 def floor_mu(robot: RobotConstants, options: ModelOptions = ModelOptions()) -> float:
     """The floor's sliding friction coefficient: :attr:`ModelOptions.mu` when set, else the
-    robot's own ``mu`` (1 for a description without one)."""
+    robot's own finite ``mu``, else :data:`DEFAULT_FLOOR_MU` (a real floor has a finite
+    grip, even under a robot whose model assumes none)."""
     if options.mu is not None:
         return options.mu
-    return _positive("robot mu", float(getattr(robot, "mu", 1.0)))
+    mu = float(getattr(robot, "mu", math.inf))
+    return DEFAULT_FLOOR_MU if mu == math.inf else _positive("robot mu", mu)
 
 
 def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptions()) -> str:

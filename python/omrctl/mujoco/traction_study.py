@@ -47,8 +47,8 @@ def run_one(params: omrctl.Params, robot: omrctl.RobotModel, options: ModelOptio
 
 def size_axis() -> dict[str, omrctl.RobotModel]:
     """The robot-size axis with unequal motors, as ``tests/traction.rs`` states it (motor
-    constants: b_i = 0.05 a_i, as Section 4's motors)."""
-    p = omrctl.RobotModel.paper()
+    constants: b_i = 0.05 a_i, as Section 4's motors), on a floor of mu = 1."""
+    p = omrctl.RobotModel.paper().replace(mu=1.0)
 
     def robot(m: float, j: float, r: float, l: float, a: tuple[float, float, float]) -> omrctl.RobotModel:
         return p.replace(m=m, J=j, r=r, l=l, a=np.asarray(a), b=0.05 * np.asarray(a))

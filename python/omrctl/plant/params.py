@@ -56,8 +56,10 @@ class PlantParams:
         l: distance l from the centre to each wheel [m].
         a: motor torque constants a_i of (9) [N m / V].
         b: motor back-EMF/viscous constants b_i of (9) [N m s / rad].
-        mu: tyre-floor friction coefficient [-] (:attr:`omrctl.RobotModel.mu`); plant (11)
-            does not slip and ignores it, the MuJoCo floor takes it.
+        mu: tyre-floor friction coefficient [-] (:attr:`omrctl.RobotModel.mu`), ``inf``
+            (the default, Section 4's non-slip condition) for wheels that never slip; plant
+            (11) does not slip and ignores it, the MuJoCo floor takes it
+            (:func:`omrctl.mujoco.model.floor_mu`).
     """
 
     m: float = 10.0
@@ -66,7 +68,7 @@ class PlantParams:
     l: float = 0.4
     a: Vec3 = (0.2, 0.3, 0.4)
     b: Vec3 = (0.01, 0.015, 0.02)
-    mu: float = 1.0
+    mu: float = math.inf
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", vec3(self.a, "a"))
@@ -74,8 +76,10 @@ class PlantParams:
         for name in ("m", "J", "r", "l", "mu"):
             value = float(getattr(self, name))
             object.__setattr__(self, name, value)
-            if not (value > 0.0 and math.isfinite(value)):
-                raise ValueError(f"{name} must be positive and finite, got {value}")
+            finite_ok = value > 0.0 and math.isfinite(value)
+            if not (finite_ok or (name == "mu" and value == math.inf)):
+                also = " (or inf)" if name == "mu" else ""
+                raise ValueError(f"{name} must be positive and finite{also}, got {value}")
         for name in ("a", "b"):
             vals: Vec3 = getattr(self, name)
             if not all(v > 0.0 and math.isfinite(v) for v in vals):
@@ -93,7 +97,7 @@ class PlantParams:
             l=float(robot.l),
             a=vec3(robot.a, "a"),
             b=vec3(robot.b, "b"),
-            mu=float(getattr(robot, "mu", 1.0)),
+            mu=float(getattr(robot, "mu", math.inf)),
         )
 
     def scaled(self, factors: Mapping[str, float | Sequence[float]]) -> PlantParams:
