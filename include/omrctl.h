@@ -311,7 +311,8 @@ typedef struct {
    */
   double b[3];
   /**
-   * Tyre–floor friction coefficient μ > 0. Default 1.
+   * Tyre–floor friction coefficient μ > 0, or INFINITY for wheels that never slip;
+   * Section 4's robot (`omrctl_model_paper`): INFINITY, the non-slip condition of (10).
    */
   double mu;
   /**

@@ -69,7 +69,7 @@ class RobotModel:
         l: float,
         a: float | npt.ArrayLike,
         b: float | npt.ArrayLike,
-        mu: float = 1.0,
+        mu: float | None = None,
         load_share: float | npt.ArrayLike | None = None,
     ) -> RobotModel: ...
     @staticmethod

@@ -232,7 +232,8 @@ pub struct omrctl_model {
     pub a: [f64; 3],
     /// Motor damping constants b_i (N m s / rad) of (9). Paper: 0.01, 0.015, 0.02.
     pub b: [f64; 3],
-    /// Tyre–floor friction coefficient μ > 0. Default 1.
+    /// Tyre–floor friction coefficient μ > 0, or INFINITY for wheels that never slip;
+    /// Section 4's robot (`omrctl_model_paper`): INFINITY, the non-slip condition of (10).
     pub mu: f64,
     /// Each wheel's share of the weight m g, in (0, 1], summing to at most 1. Default 1/3.
     pub load_share: [f64; 3],
