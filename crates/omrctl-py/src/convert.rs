@@ -103,8 +103,10 @@ fn numpy_scalar_kind(obj: &Bound<'_, PyAny>) -> PyResult<Option<u8>> {
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
         return Ok((a.ndim() == 0).then(|| a.dtype().kind()));
     }
-    let np = numpy::get_array_module(obj.py())?;
-    if !obj.is_instance(&np.getattr("generic")?)? {
+    // `numpy.generic` from numpy itself: the array module of `get_array_module` is
+    // `numpy.core.multiarray` under numpy 1.x, which has no `generic`.
+    let generic = obj.py().import("numpy")?.getattr("generic")?;
+    if !obj.is_instance(&generic)? {
         return Ok(None);
     }
     let dtype = obj.getattr("dtype")?;
