@@ -205,7 +205,8 @@ class WheelEncoders(_Clocked):
         t0, c0 = self._hist[0]
         span = float(t) - t0
         if span <= 0.0:
-            return np.zeros_like(counts)
+            still: FloatArray = np.zeros_like(counts)  # typed here: numpy 1.x's stubs give Any
+            return still
         out: FloatArray = (counts - c0) * (self.quantum / span)
         return out
 

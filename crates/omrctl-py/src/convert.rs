@@ -215,7 +215,8 @@ pub fn real_array<'py>(
         let r = a.try_readonly().map_err(|e| borrow_error(what, e))?;
         return Ok(r.as_array().mapv(f64::from).into_pyarray(py));
     }
-    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+    let sequence = obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>();
+    if sequence {
         check_items(obj, what, 0)?;
     } else if obj.cast::<PyUntypedArray>().is_err() {
         if obj.cast::<PyFloat>().is_ok() || obj.is_instance_of::<PyInt>() {
@@ -227,7 +228,16 @@ pub fn real_array<'py>(
         }
     }
     let np = numpy::get_array_module(py)?;
-    let a = np.getattr("asarray")?.call1((obj,)).map_err(|e| {
+    // A list whose every item is real converts as float64 directly: a ragged one is then
+    // a ValueError under every numpy (numpy 1.x would otherwise warn and make an object
+    // array of it).
+    let asarray = np.getattr("asarray")?;
+    let converted = if sequence {
+        asarray.call1((obj, numpy::dtype::<f64>(py)))
+    } else {
+        asarray.call1((obj,))
+    };
+    let a = converted.map_err(|e| {
         if e.is_instance_of::<PyValueError>(py) {
             PyValueError::new_err(format!(
                 "{what} must be a rectangular array of real numbers"
