@@ -590,12 +590,21 @@ fn in_box<T: Fuzzable>(p: &PaperParams<T>, s: &State<T, NB>) -> bool {
     s.est.theta_a_hat.iter().zip(lo.iter().zip(hi.iter())).all(|(x, (l, h))| l <= x && x <= h)
 }
 
+/// What `Controller::check_state` asks beyond finiteness and the box: every ϑ̂_b entry
+/// below half the largest finite value (the bound every step keeps), and the held voltage
+/// within the saturation, `|u_prev_i| <= u_max`.
+fn restorable<T: Fuzzable>(p: &PaperParams<T>, s: &State<T, NB>) -> bool {
+    let half = if core::mem::size_of::<T>() == 4 { f64::from(f32::MAX) / 2.0 } else { f64::MAX / 2.0 };
+    s.est.theta_b_hat.iter().all(|x| x.to64().abs() < half)
+        && s.u_prev.iter().all(|x| x.to64().abs() <= p.law.u_max.to64())
+}
+
 /// `ctrl.restore(state)` with its invariants checked.
 fn restore<T: Fuzzable>(ctrl: &mut PaperController<T>, state: State<T, NB>) {
     let before = ctrl.snapshot();
     let r = ctrl.restore(state);
     let after = ctrl.snapshot();
-    if state_ok(&state) && in_box(ctrl.params(), &state) {
+    if state_ok(&state) && in_box(ctrl.params(), &state) && restorable(ctrl.params(), &state) {
         assert!(r.is_ok(), "valid state rejected: {r:?} {state:?}");
         assert!(same_state(&after, &state), "restore did not install the state");
     } else {

@@ -499,6 +499,16 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut s = self.state;
         if !first {
             self.propagate(&mut s, inp, &z, dt);
+            // Sequential scalar updates can round a variance below zero; a variance is
+            // never negative, and a state with one would not restore.
+            for i in 0..4 {
+                if let Some(v) = s.p.get_mut(i).and_then(|r| r.get_mut(i)) {
+                    floor_at_zero(v);
+                }
+            }
+            for i in 0..3 {
+                floor_at_zero(&mut s.p_pose[(i, i)]);
+            }
         }
         let fin = |v: &[T]| v.iter().all(|x| x.is_finite());
         if !(fin(&s.x) && s.p.iter().all(|r| fin(r))) {
@@ -770,6 +780,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut pose = self.state.pose;
         let mut cov = self.state.p_pose;
         correct(&mut pose, &mut cov);
+        for i in 0..3 {
+            floor_at_zero(&mut cov[(i, i)]);
+        }
         if self.params.output_tau > T::zero() {
             let off = self.state.offset - (pose - self.state.pose);
             if off.iter().all(|v| v.is_finite()) {
@@ -839,4 +852,11 @@ fn condition<T: Real>(p: &Matrix3<T>, prior: &Matrix3<T>) -> Matrix3<T> {
         }
     }
     out
+}
+
+/// `x = max(x, 0)` for a variance (NaN is left for the finiteness checks to refuse).
+fn floor_at_zero<T: Real>(x: &mut T) {
+    if *x < T::zero() {
+        *x = T::zero();
+    }
 }
