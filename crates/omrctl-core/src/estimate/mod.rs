@@ -507,7 +507,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                 }
             }
             for i in 0..3 {
-                floor_at_zero(&mut s.p_pose[(i, i)]);
+                if let Some(v) = s.p_pose.get_mut((i, i)) {
+                    floor_at_zero(v);
+                }
             }
         }
         let fin = |v: &[T]| v.iter().all(|x| x.is_finite());
@@ -781,7 +783,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut cov = self.state.p_pose;
         correct(&mut pose, &mut cov);
         for i in 0..3 {
-            floor_at_zero(&mut cov[(i, i)]);
+            if let Some(v) = cov.get_mut((i, i)) {
+                floor_at_zero(v);
+            }
         }
         if self.params.output_tau > T::zero() {
             let off = self.state.offset - (pose - self.state.pose);
