@@ -1,0 +1,138 @@
+//! The byte-level device: a receiver that cuts the incoming bytes into frames at each
+//! 0x00, and the loop behind it. The firmware feeds it its UART's bytes, the TCP stand-in
+//! its socket's, the replay a wire log's; each writes out what [`Tx`] holds.
+
+use crate::cobs::{self, MAX_ENCODED, MAX_PAYLOAD};
+use crate::snap::Retained;
+use crate::wire::{self, FrameError, HostFrame, MAX_FRAME};
+use crate::{Config, Loop};
+use omrctl_core::{EstimatorParams, PaperParams, ParamError, RobotModel};
+
+/// Bytes received since the last delimiter.
+pub struct Rx {
+    buf: [u8; MAX_ENCODED],
+    len: usize,
+    over: bool,
+}
+
+impl Default for Rx {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Rx {
+    pub const fn new() -> Self {
+        Rx {
+            buf: [0; MAX_ENCODED],
+            len: 0,
+            over: false,
+        }
+    }
+
+    /// Takes one byte: `None` until a delimiter ends a non-empty frame, then the frame
+    /// decoded (`Err` if it is dropped).
+    pub fn push(&mut self, b: u8) -> Option<Result<HostFrame, FrameError>> {
+        if b != 0 {
+            match self.buf.get_mut(self.len) {
+                Some(s) => {
+                    *s = b;
+                    self.len += 1;
+                }
+                None => self.over = true,
+            }
+            return None;
+        }
+        let (len, over) = (self.len, self.over);
+        self.len = 0;
+        self.over = false;
+        if over {
+            return Some(Err(FrameError::TooLong));
+        }
+        if len == 0 {
+            return None;
+        }
+        let mut p = [0u8; MAX_PAYLOAD];
+        let Some(n) = cobs::decode(self.buf.get(..len).unwrap_or(&[]), &mut p) else {
+            return Some(Err(FrameError::Cobs));
+        };
+        Some(wire::parse_host(p.get(..n).unwrap_or(&[])))
+    }
+}
+
+/// Bytes to write: at most one ACTUATOR (or HELLO) frame.
+pub struct Tx {
+    pub buf: [u8; MAX_FRAME],
+    pub len: usize,
+}
+
+impl Default for Tx {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Tx {
+    pub const fn new() -> Self {
+        Tx {
+            buf: [0; MAX_FRAME],
+            len: 0,
+        }
+    }
+
+    /// The bytes to write.
+    pub fn bytes(&self) -> &[u8] {
+        self.buf.get(..self.len).unwrap_or(&[])
+    }
+
+    fn put(&mut self, payload: &[u8]) {
+        self.len = wire::frame(payload, &mut self.buf);
+    }
+}
+
+/// Receiver and loop.
+pub struct Device {
+    pub rx: Rx,
+    pub lp: Loop,
+}
+
+impl Device {
+    /// Boots (warm if `kept` holds a valid snapshot); `tx` gets the HELLO frame.
+    pub fn boot(
+        params: PaperParams<f32>,
+        model: RobotModel<f32>,
+        est_params: EstimatorParams<f32>,
+        cfg: Config,
+        kept: &Retained,
+        tx: &mut Tx,
+    ) -> Result<Self, ParamError> {
+        let mut lp = Loop::boot(params, model, est_params, cfg, kept)?;
+        let mut p = [0u8; MAX_PAYLOAD];
+        let n = lp.hello(&mut p);
+        tx.put(p.get(..n).unwrap_or(&[]));
+        Ok(Device { rx: Rx::new(), lp })
+    }
+
+    /// Takes one received byte; `tx` gets the ACTUATOR frame when the byte ended a TICK
+    /// (and is emptied otherwise). `true` when a period ran.
+    pub fn push(&mut self, b: u8, kept: &mut Retained, tx: &mut Tx) -> bool {
+        tx.len = 0;
+        match self.rx.push(b) {
+            None => false,
+            Some(Err(_)) => {
+                self.lp.frame_error();
+                false
+            }
+            Some(Ok(f)) => {
+                if !self.lp.on_frame(f, kept) {
+                    return false;
+                }
+                let a = self.lp.period(kept);
+                let mut p = [0u8; MAX_PAYLOAD];
+                let n = wire::actuator_payload(&a, &mut p);
+                tx.put(p.get(..n).unwrap_or(&[]));
+                true
+            }
+        }
+    }
+}

@@ -1,0 +1,378 @@
+//! The frames of the link: `payload = header | body | crc`, little endian, where
+//! `header = kind u8, seq u16` and `crc` is CRC-32/IEEE (zlib's) of header | body. On the
+//! wire every frame is `COBS(payload)` followed by one 0x00 ([`crate::cobs`]).
+
+use crate::cobs;
+use omrctl_core::crc::Crc32;
+
+/// host → firmware: one period's sensor readings and reference.
+pub const SENSOR: u8 = 0x01;
+/// host → firmware: the control period's timer interrupt in lockstep mode.
+pub const TICK: u8 = 0x03;
+/// host → firmware: a command (`op`).
+pub const COMMAND: u8 = 0x04;
+/// firmware → host: one period's outputs.
+pub const ACTUATOR: u8 = 0x81;
+/// firmware → host: sent once after every boot.
+pub const HELLO: u8 = 0x82;
+
+/// Bytes of the header (kind, seq).
+pub const HEADER: usize = 3;
+/// Bytes of the CRC.
+pub const CRC: usize = 4;
+/// Body bytes of a SENSOR frame.
+pub const SENSOR_BODY: usize = 65;
+/// Body bytes of an ACTUATOR frame.
+pub const ACTUATOR_BODY: usize = 18;
+/// Body bytes of a HELLO frame (boot, version, impl, case).
+pub const HELLO_BODY: usize = 4;
+/// Body bytes of a COMMAND frame.
+pub const COMMAND_BODY: usize = 1;
+/// COMMAND op: forget the kept snapshot (the next boot is cold).
+pub const OP_FORGET: u8 = 1;
+/// The link version HELLO reports.
+pub const VERSION: u8 = 1;
+/// The largest encoded frame, delimiter included.
+pub const MAX_FRAME: usize = cobs::MAX_ENCODED + 1;
+
+/// Status bits of an ACTUATOR frame.
+pub mod status {
+    /// Watchdog: the controller is held (no step).
+    pub const HOLD: u16 = 1 << 0;
+    /// The outputs are ramping to zero.
+    pub const RAMP: u16 = 1 << 1;
+    /// The traction limit scaled this step's forces.
+    pub const TRACTION_LIMITED: u16 = 1 << 2;
+    /// The estimator refused this frame's data (or only re-anchored on it).
+    pub const EST_REJECT: u16 = 1 << 3;
+    /// The step was refused; outputs held.
+    pub const CTL_REJECT: u16 = 1 << 4;
+    /// Booted warm (from the kept snapshot).
+    pub const WARM: u16 = 1 << 5;
+    /// No valid sensor frame this period.
+    pub const STALE: u16 = 1 << 6;
+}
+
+/// One SENSOR frame's contents.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensor {
+    /// The frame's sequence number.
+    pub seq: u16,
+    /// Cumulative encoder counts, wheels 1..3.
+    pub enc: [i32; 3],
+    /// Yaw rate (rad/s).
+    pub gyro: f32,
+    /// A pose fix (x, y, θ), if the frame carries one.
+    pub fix: Option<[f32; 3]>,
+    /// The reference ξ_d, ξ̇_d, ξ̈_d at this period's time.
+    pub q_d: [f32; 3],
+    pub dq_d: [f32; 3],
+    pub ddq_d: [f32; 3],
+}
+
+/// One ACTUATOR frame's contents.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Actuator {
+    pub seq: u16,
+    /// seq of the last valid SENSOR frame used.
+    pub seq_echo: u16,
+    /// Duties in Q15: `u_i = duty_i · u_max / 32767`.
+    pub duty: [i16; 3],
+    /// [`status`] bits.
+    pub status: u16,
+    /// `max_i |e_i| / ρ_i` of this step, 0 when no step was taken.
+    pub xi_ratio: f32,
+    /// Frames dropped so far (saturating).
+    pub frame_errors: u16,
+    /// Watchdog trips so far.
+    pub wd_trips: u16,
+}
+
+/// A decoded host → firmware frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HostFrame {
+    Sensor(Sensor),
+    Tick { seq: u16 },
+    Command { seq: u16, op: u8 },
+}
+
+/// Why a frame was dropped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameError {
+    /// Longer than a frame can be.
+    TooLong,
+    /// The COBS decode failed.
+    Cobs,
+    /// The CRC does not match.
+    Crc,
+    /// Unknown kind, or a length that is wrong for the kind.
+    Kind,
+    /// A field holds no value of it (fix_valid not 0/1, unknown op).
+    Field,
+}
+
+fn le16(b: &[u8], at: usize) -> u16 {
+    match b.get(at..at + 2) {
+        Some(&[x, y]) => u16::from_le_bytes([x, y]),
+        _ => 0,
+    }
+}
+
+fn le32(b: &[u8], at: usize) -> u32 {
+    match b.get(at..at + 4) {
+        Some(&[a, x, y, z]) => u32::from_le_bytes([a, x, y, z]),
+        _ => 0,
+    }
+}
+
+fn f3(b: &[u8], at: usize) -> [f32; 3] {
+    [0, 1, 2].map(|i| f32::from_bits(le32(b, at + 4 * i)))
+}
+
+/// CRC-32 of `bytes`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = Crc32::new();
+    c.update(bytes);
+    c.finish()
+}
+
+/// Parses one COBS-decoded payload (host → firmware).
+pub fn parse_host(p: &[u8]) -> Result<HostFrame, FrameError> {
+    if p.len() < HEADER + CRC {
+        return Err(FrameError::Kind);
+    }
+    let n = p.len() - CRC;
+    if crc32(p.get(..n).unwrap_or(&[])) != le32(p, n) {
+        return Err(FrameError::Crc);
+    }
+    let kind = p.first().copied().unwrap_or(0);
+    let seq = le16(p, 1);
+    let body = n - HEADER;
+    let b = HEADER;
+    match (kind, body) {
+        (SENSOR, SENSOR_BODY) => {
+            let fix = match p.get(b + 16).copied() {
+                Some(0) => None,
+                Some(1) => Some(f3(p, b + 17)),
+                _ => return Err(FrameError::Field),
+            };
+            Ok(HostFrame::Sensor(Sensor {
+                seq,
+                enc: [0, 1, 2].map(|i| le32(p, b + 4 * i) as i32),
+                gyro: f32::from_bits(le32(p, b + 12)),
+                fix,
+                q_d: f3(p, b + 29),
+                dq_d: f3(p, b + 41),
+                ddq_d: f3(p, b + 53),
+            }))
+        }
+        (TICK, 0) => Ok(HostFrame::Tick { seq }),
+        (COMMAND, COMMAND_BODY) => match p.get(b).copied() {
+            Some(OP_FORGET) => Ok(HostFrame::Command { seq, op: OP_FORGET }),
+            _ => Err(FrameError::Field),
+        },
+        _ => Err(FrameError::Kind),
+    }
+}
+
+/// A payload being written.
+struct Put<'a> {
+    buf: &'a mut [u8],
+    n: usize,
+}
+
+impl Put<'_> {
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            if let Some(s) = self.buf.get_mut(self.n) {
+                *s = x;
+            }
+            self.n += 1;
+        }
+    }
+    fn finish(mut self) -> usize {
+        let c = crc32(self.buf.get(..self.n).unwrap_or(&[]));
+        self.bytes(&c.to_le_bytes());
+        self.n
+    }
+}
+
+/// COBS-encodes `payload` into `out` with the delimiter; the bytes written (0 if `out` is
+/// too short).
+pub fn frame(payload: &[u8], out: &mut [u8]) -> usize {
+    match cobs::encode(payload, out) {
+        Some(n) => match out.get_mut(n) {
+            Some(d) => {
+                *d = 0;
+                n + 1
+            }
+            None => 0,
+        },
+        None => 0,
+    }
+}
+
+/// The payload of an ACTUATOR frame into `buf`; its length.
+pub fn actuator_payload(a: &Actuator, buf: &mut [u8]) -> usize {
+    let mut w = Put { buf, n: 0 };
+    w.bytes(&[ACTUATOR]);
+    w.bytes(&a.seq.to_le_bytes());
+    w.bytes(&a.seq_echo.to_le_bytes());
+    for d in a.duty {
+        w.bytes(&d.to_le_bytes());
+    }
+    w.bytes(&a.status.to_le_bytes());
+    w.bytes(&a.xi_ratio.to_bits().to_le_bytes());
+    w.bytes(&a.frame_errors.to_le_bytes());
+    w.bytes(&a.wd_trips.to_le_bytes());
+    w.finish()
+}
+
+/// The payload of a HELLO frame into `buf`; its length.
+pub fn hello_payload(seq: u16, warm: bool, imp: u8, case: u8, buf: &mut [u8]) -> usize {
+    let mut w = Put { buf, n: 0 };
+    w.bytes(&[HELLO]);
+    w.bytes(&seq.to_le_bytes());
+    w.bytes(&[warm as u8, VERSION, imp, case]);
+    w.finish()
+}
+
+/// The payload of a SENSOR frame into `buf`; its length (the host's side, for tools and
+/// tests).
+pub fn sensor_payload(s: &Sensor, buf: &mut [u8]) -> usize {
+    let mut w = Put { buf, n: 0 };
+    w.bytes(&[SENSOR]);
+    w.bytes(&s.seq.to_le_bytes());
+    for e in s.enc {
+        w.bytes(&e.to_le_bytes());
+    }
+    w.bytes(&s.gyro.to_bits().to_le_bytes());
+    w.bytes(&[s.fix.is_some() as u8]);
+    for v in [s.fix.unwrap_or([0.0; 3]), s.q_d, s.dq_d, s.ddq_d] {
+        for x in v {
+            w.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+    w.finish()
+}
+
+/// The payload of a TICK or COMMAND frame (`op` = None for TICK); its length.
+pub fn tick_payload(seq: u16, op: Option<u8>, buf: &mut [u8]) -> usize {
+    let mut w = Put { buf, n: 0 };
+    match op {
+        None => w.bytes(&[TICK]),
+        Some(o) => {
+            w.bytes(&[COMMAND]);
+            w.bytes(&seq.to_le_bytes());
+            w.bytes(&[o]);
+            return w.finish();
+        }
+    }
+    w.bytes(&seq.to_le_bytes());
+    w.finish()
+}
+
+/// Parses a firmware → host payload: `Ok(Some(a))` for ACTUATOR, `Ok(None)` for a valid
+/// HELLO (the host's side, for tools and tests).
+pub fn parse_actuator(p: &[u8]) -> Result<Option<Actuator>, FrameError> {
+    if p.len() < HEADER + CRC {
+        return Err(FrameError::Kind);
+    }
+    let n = p.len() - CRC;
+    if crc32(p.get(..n).unwrap_or(&[])) != le32(p, n) {
+        return Err(FrameError::Crc);
+    }
+    let b = HEADER;
+    match (p.first().copied(), n - HEADER) {
+        (Some(ACTUATOR), ACTUATOR_BODY) => Ok(Some(Actuator {
+            seq: le16(p, 1),
+            seq_echo: le16(p, b),
+            duty: [0, 1, 2].map(|i| le16(p, b + 2 + 2 * i) as i16),
+            status: le16(p, b + 8),
+            xi_ratio: f32::from_bits(le32(p, b + 10)),
+            frame_errors: le16(p, b + 14),
+            wd_trips: le16(p, b + 16),
+        })),
+        (Some(HELLO), HELLO_BODY) => Ok(None),
+        _ => Err(FrameError::Kind),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sensor() -> Sensor {
+        Sensor {
+            seq: 0xBEEF,
+            enc: [1, -2, i32::MIN],
+            gyro: -0.25,
+            fix: Some([1.0, 2.0, -3.0]),
+            q_d: [0.1, 0.2, 0.3],
+            dq_d: [0.0, -0.0, 1e-30],
+            ddq_d: [5.0, 6.0, 7.0],
+        }
+    }
+
+    #[test]
+    fn crc_is_zlibs() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+    }
+
+    #[test]
+    fn sensor_frames_round_trip_with_their_lengths() {
+        let mut buf = [0u8; 96];
+        let n = sensor_payload(&sensor(), &mut buf);
+        assert_eq!(n, HEADER + SENSOR_BODY + CRC);
+        assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Sensor(sensor())));
+        let s = Sensor { fix: None, ..sensor() };
+        let n = sensor_payload(&s, &mut buf);
+        assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Sensor(s)));
+        let n = tick_payload(7, None, &mut buf);
+        assert_eq!(n, 7);
+        assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Tick { seq: 7 }));
+        let n = tick_payload(8, Some(OP_FORGET), &mut buf);
+        assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Command { seq: 8, op: 1 }));
+        let n = tick_payload(8, Some(9), &mut buf);
+        assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field), "unknown op");
+    }
+
+    #[test]
+    fn every_single_bit_flip_is_caught() {
+        let mut buf = [0u8; 96];
+        let n = sensor_payload(&sensor(), &mut buf);
+        for i in 0..n {
+            for bit in 0..8 {
+                let mut b = buf;
+                b[i] ^= 1 << bit;
+                assert!(parse_host(&b[..n]).is_err(), "byte {i} bit {bit}");
+            }
+        }
+    }
+
+    #[test]
+    fn wrong_lengths_and_kinds_are_refused() {
+        let mut buf = [0u8; 96];
+        let n = sensor_payload(&sensor(), &mut buf);
+        // Re-CRC a truncated sensor frame: valid CRC, wrong length for its kind.
+        let m = n - CRC - 1;
+        let c = crc32(&buf[..m]);
+        buf[m..m + 4].copy_from_slice(&c.to_le_bytes());
+        assert_eq!(parse_host(&buf[..m + 4]), Err(FrameError::Kind));
+        // An ACTUATOR is no host frame.
+        let a = Actuator {
+            seq: 1,
+            seq_echo: 2,
+            duty: [3, -4, 32767],
+            status: 5,
+            xi_ratio: 0.5,
+            frame_errors: 6,
+            wd_trips: 7,
+        };
+        let n = actuator_payload(&a, &mut buf);
+        assert_eq!(n, HEADER + ACTUATOR_BODY + CRC);
+        assert_eq!(parse_host(&buf[..n]), Err(FrameError::Kind));
+        assert_eq!(parse_actuator(&buf[..n]), Ok(Some(a)));
+    }
+}
