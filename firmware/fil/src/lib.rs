@@ -67,6 +67,26 @@ pub fn params(case: PaperCase) -> Result<PaperParams<f32>, ParamError> {
     omrctl_fw_ctl::recommended(case, &robot::<f64>())
 }
 
+/// Boots a [`Device`] with [`params`]`(case)`, [`robot`] and the estimator's default
+/// parameters: what the host tools run. (The firmware builds the same parameters from
+/// words generated on the host, bit for bit, to leave the f64 eigenvalue code out of its
+/// flash.)
+pub fn boot_device(
+    case: PaperCase,
+    cfg: Config,
+    kept: &Retained,
+    tx: &mut Tx,
+) -> Result<Device, ParamError> {
+    Device::boot(
+        params(case)?,
+        robot(),
+        EstimatorParams::default(),
+        cfg,
+        kept,
+        tx,
+    )
+}
+
 /// What a build of the loop is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Config {
