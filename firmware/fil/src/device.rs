@@ -114,25 +114,35 @@ impl Device {
     }
 
     /// Takes one received byte; `tx` gets the ACTUATOR frame when the byte ended a TICK
-    /// (and is emptied otherwise). `true` when a period ran.
+    /// (and is emptied otherwise). `true` when a period ran. (LOCKSTEP: the TICK is the
+    /// period.)
     pub fn push(&mut self, b: u8, kept: &mut Retained, tx: &mut Tx) -> bool {
         tx.len = 0;
+        if !self.receive(b, kept) {
+            return false;
+        }
+        self.period(kept, tx);
+        true
+    }
+
+    /// Takes one received byte without running a period: `true` when it ended a TICK.
+    /// (BOARD: a timer paces [`Self::period`] and TICK frames are only counted here.)
+    pub fn receive(&mut self, b: u8, kept: &mut Retained) -> bool {
         match self.rx.push(b) {
             None => false,
             Some(Err(_)) => {
                 self.lp.frame_error();
                 false
             }
-            Some(Ok(f)) => {
-                if !self.lp.on_frame(f, kept) {
-                    return false;
-                }
-                let a = self.lp.period(kept);
-                let mut p = [0u8; MAX_PAYLOAD];
-                let n = wire::actuator_payload(&a, &mut p);
-                tx.put(p.get(..n).unwrap_or(&[]));
-                true
-            }
+            Some(Ok(f)) => self.lp.on_frame(f, kept),
         }
+    }
+
+    /// One control period; `tx` gets its ACTUATOR frame.
+    pub fn period(&mut self, kept: &mut Retained, tx: &mut Tx) {
+        let a = self.lp.period(kept);
+        let mut p = [0u8; MAX_PAYLOAD];
+        let n = wire::actuator_payload(&a, &mut p);
+        tx.put(p.get(..n).unwrap_or(&[]));
     }
 }
