@@ -68,7 +68,6 @@ pub fn uart_write(bytes: &[u8]) {
     }
 }
 
-
 extern "C" {
     /// The first byte past RAM (memory.x): the retained snapshot.
     static mut _fil_retained: u32;

@@ -32,13 +32,23 @@ pub fn parse_log(b: &[u8]) -> Result<Vec<Record>, String> {
         let len = u32::from_le_bytes([hdr[1], hdr[2], hdr[3], hdr[4]]) as usize;
         let body = b
             .get(i + 5..i + 5 + len)
-            .ok_or_else(|| format!("record {} at byte {i}: body of {len} bytes truncated", out.len()))?
+            .ok_or_else(|| {
+                format!(
+                    "record {} at byte {i}: body of {len} bytes truncated",
+                    out.len()
+                )
+            })?
             .to_vec();
         out.push(match hdr[0] {
             0 => Record::ToFw(body),
             1 => Record::FromFw(body),
             2 => Record::Reset(body.first().copied().unwrap_or(0)),
-            t => return Err(format!("record {} at byte {i}: unknown type {t}", out.len())),
+            t => {
+                return Err(format!(
+                    "record {} at byte {i}: unknown type {t}",
+                    out.len()
+                ))
+            }
         });
         i += 5 + len;
     }
@@ -48,7 +58,10 @@ pub fn parse_log(b: &[u8]) -> Result<Vec<Record>, String> {
 /// Splits a byte stream into its frames (each without its 0x00); a trailing partial
 /// frame is returned too. Empty frames are skipped.
 pub fn frames(stream: &[u8]) -> Vec<&[u8]> {
-    stream.split(|&b| b == 0).filter(|f| !f.is_empty()).collect()
+    stream
+        .split(|&b| b == 0)
+        .filter(|f| !f.is_empty())
+        .collect()
 }
 
 #[cfg(test)]
@@ -60,9 +73,15 @@ mod tests {
         let log = [0, 2, 0, 0, 0, 7, 8, 2, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0];
         assert_eq!(
             parse_log(&log).unwrap(),
-            vec![Record::ToFw(vec![7, 8]), Record::Reset(0), Record::FromFw(vec![])]
+            vec![
+                Record::ToFw(vec![7, 8]),
+                Record::Reset(0),
+                Record::FromFw(vec![])
+            ]
         );
         assert!(parse_log(&log[..4]).unwrap_err().contains("record 0"));
-        assert!(parse_log(&[9, 0, 0, 0, 0]).unwrap_err().contains("unknown type 9"));
+        assert!(parse_log(&[9, 0, 0, 0, 0])
+            .unwrap_err()
+            .contains("unknown type 9"));
     }
 }

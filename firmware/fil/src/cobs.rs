@@ -38,24 +38,21 @@ pub fn encode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
 /// `None` if `src` is no valid encoding (a zero byte, a code running past the end) or
 /// `dst` is too short.
 pub fn decode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
-    let mut i = 0usize;
     let mut out = 0usize;
-    while i < src.len() {
-        let code = *src.get(i)?;
+    let mut it = src.iter();
+    while let Some(&code) = it.next() {
         if code == 0 {
             return None;
         }
-        i += 1;
         for _ in 1..code {
-            let b = *src.get(i)?;
+            let b = *it.next()?;
             if b == 0 {
                 return None;
             }
             *dst.get_mut(out)? = b;
             out += 1;
-            i += 1;
         }
-        if code != 0xFF && i < src.len() {
+        if code != 0xFF && !it.as_slice().is_empty() {
             *dst.get_mut(out)? = 0;
             out += 1;
         }
@@ -118,7 +115,11 @@ mod tests {
         assert_eq!(decode(&[0x03, 0x11], &mut out), None, "code past the end");
         assert_eq!(decode(&[0x02, 0x00], &mut out), None, "a zero inside");
         assert_eq!(decode(&[0x00], &mut out), None, "a zero code");
-        assert_eq!(decode(&[0x0A, 1, 2, 3, 4, 5, 6, 7, 8, 9], &mut out), None, "too long");
+        assert_eq!(
+            decode(&[0x0A, 1, 2, 3, 4, 5, 6, 7, 8, 9], &mut out),
+            None,
+            "too long"
+        );
         assert_eq!(encode(&[1, 2, 3], &mut out[..3]), None, "dst too short");
     }
 

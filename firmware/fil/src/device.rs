@@ -30,9 +30,11 @@ impl Rx {
         }
     }
 
-    /// Takes one byte: `None` until a delimiter ends a non-empty frame, then the frame
-    /// decoded (`Err` if it is dropped).
-    pub fn push(&mut self, b: u8) -> Option<Result<HostFrame, FrameError>> {
+    /// Takes one byte: `true` when it is a delimiter that ends a non-empty frame (then
+    /// [`Self::frame`] decodes it). A byte costs a store and a compare; the frame is only
+    /// decoded at its delimiter.
+    #[inline(always)]
+    pub fn push(&mut self, b: u8) -> bool {
         if b != 0 {
             match self.buf.get_mut(self.len) {
                 Some(s) => {
@@ -41,22 +43,25 @@ impl Rx {
                 }
                 None => self.over = true,
             }
-            return None;
+            return false;
         }
+        self.len != 0 || self.over
+    }
+
+    /// The frame the last delimiter ended, decoded (`Err` if it is dropped); the receiver
+    /// is then empty.
+    pub fn frame(&mut self) -> Result<HostFrame, FrameError> {
         let (len, over) = (self.len, self.over);
         self.len = 0;
         self.over = false;
         if over {
-            return Some(Err(FrameError::TooLong));
-        }
-        if len == 0 {
-            return None;
+            return Err(FrameError::TooLong);
         }
         let mut p = [0u8; MAX_PAYLOAD];
         let Some(n) = cobs::decode(self.buf.get(..len).unwrap_or(&[]), &mut p) else {
-            return Some(Err(FrameError::Cobs));
+            return Err(FrameError::Cobs);
         };
-        Some(wire::parse_host(p.get(..n).unwrap_or(&[])))
+        wire::parse_host(p.get(..n).unwrap_or(&[]))
     }
 }
 
@@ -114,10 +119,10 @@ impl Device {
     }
 
     /// Takes one received byte; `tx` gets the ACTUATOR frame when the byte ended a TICK
-    /// (and is emptied otherwise). `true` when a period ran. (LOCKSTEP: the TICK is the
+    /// (and is left as it was otherwise). `true` when a period ran. (LOCKSTEP: the TICK is the
     /// period.)
+    #[inline(always)]
     pub fn push(&mut self, b: u8, kept: &mut Retained, tx: &mut Tx) -> bool {
-        tx.len = 0;
         if !self.receive(b, kept) {
             return false;
         }
@@ -127,14 +132,23 @@ impl Device {
 
     /// Takes one received byte without running a period: `true` when it ended a TICK.
     /// (BOARD: a timer paces [`Self::period`] and TICK frames are only counted here.)
+    #[inline(always)]
     pub fn receive(&mut self, b: u8, kept: &mut Retained) -> bool {
-        match self.rx.push(b) {
-            None => false,
-            Some(Err(_)) => {
+        if !self.rx.push(b) {
+            return false;
+        }
+        self.delimited(kept)
+    }
+
+    /// A delimiter ended a frame: decode it and hand it to the loop.
+    #[inline(never)]
+    fn delimited(&mut self, kept: &mut Retained) -> bool {
+        match self.rx.frame() {
+            Err(_) => {
                 self.lp.frame_error();
                 false
             }
-            Some(Ok(f)) => self.lp.on_frame(f, kept),
+            Ok(f) => self.lp.on_frame(f, kept),
         }
     }
 

@@ -25,18 +25,22 @@ pub mod wire;
 pub use device::{Device, Rx, Tx};
 use nalgebra::Vector3;
 use omrctl_core::{
-    DefaultEstimator, EstimatorInput, EstimatorParams, EstimatorState, Input, PaperCase,
-    PaperParams, ParamError, PoseFix, RobotModel, TickClock,
+    Estimator, EstimatorInput, EstimatorParams, EstimatorState, Input, PaperCase, PaperParams,
+    ParamError, PoseFix, RobotModel, TickClock,
 };
 pub use omrctl_fw_ctl::{Ctrl, CtrlState};
-use omrctl_core::estimate::DEFAULT_HORIZON;
 use snap::{Counters, Retained};
 use wire::{status, Actuator, HostFrame, Sensor};
 
+/// The estimator's history of past samples for delayed pose fixes: 8 periods (8 ms). The
+/// link's pose fix carries no age (it is taken as measured at its period, age 0), so the
+/// history is only used for the current sample; `omrctl_core::DefaultEstimator`'s 64 would put
+/// 2 KiB more on the update's stack (the update works on a copy of the whole state).
+pub const HORIZON: usize = 8;
 /// The estimator the loop runs.
-pub type Est = DefaultEstimator<f32>;
+pub type Est = Estimator<f32, HORIZON>;
 /// Its runtime state.
-pub type EstState = EstimatorState<f32, DEFAULT_HORIZON>;
+pub type EstState = EstimatorState<f32, HORIZON>;
 
 /// The control period (s): one TICK in lockstep, one timer interrupt on a board.
 pub const PERIOD_S: f32 = 1e-3;
@@ -223,6 +227,86 @@ impl Loop {
         }
     }
 
+    /// After a warm boot or a watchdog trip: the encoders' and the clock's reference
+    /// become this frame's; no step. `true` if it took. Out of line, so that its copy of
+    /// the estimator's state is not on the stack of the step's path.
+    #[inline(never)]
+    fn reanchor(&mut self, s: &Sensor, now: u32) -> bool {
+        let mut es = *self.est.state();
+        es.counts_prev = s.enc.map(|e| e as u32);
+        es.ticks_prev = now;
+        if self.est.restore(es).is_err() {
+            return false;
+        }
+        self.clock.reset();
+        let _ = self.clock.interval(now);
+        self.anchor = false;
+        self.last_seq = s.seq;
+        true
+    }
+
+    /// Estimator update and controller step on `s`; `true` if both accepted it (the
+    /// duties are then the step's).
+    #[inline(never)]
+    fn step_on(
+        &mut self,
+        s: &Sensor,
+        now: u32,
+        kept: &mut Retained,
+        st: &mut u16,
+        ratio: &mut f32,
+    ) -> bool {
+        let u = self.duty.map(|d| volts_of(d, self.u_max));
+        let inp = EstimatorInput {
+            dt: 0.0,
+            counts: s.enc.map(|e| e as u32),
+            gyro_z: s.gyro,
+            u: Some(Vector3::from(u)),
+            pose_fix: s.fix.map(|xi| PoseFix {
+                xi: Vector3::from(xi),
+                age: 0.0,
+            }),
+        };
+        let e = match self.est.update_at_ticks(now, PERIOD_S, &inp) {
+            Ok(e) => e,
+            Err(_) => {
+                *st |= status::EST_REJECT;
+                return false;
+            }
+        };
+        let dt = self.clock.interval(now).unwrap_or(0.0);
+        let input = Input {
+            dt,
+            xi: e.xi,
+            xi_dot: e.xi_dot,
+            xi_d: Vector3::from(s.q_d),
+            xi_d_dot: Vector3::from(s.dq_d),
+            xi_d_ddot: Vector3::from(s.ddq_d),
+        };
+        let o = match self.ctrl.step(&input) {
+            Ok(o) => o,
+            Err(_) => {
+                *st |= status::CTL_REJECT;
+                return false;
+            }
+        };
+        for i in 0..3 {
+            self.duty[i] = duty_of(o.u[i], self.u_max);
+            let r = o.e[i].abs() / o.rho[i];
+            if r > *ratio {
+                *ratio = r;
+            }
+        }
+        if o.traction_limited {
+            *st |= status::TRACTION_LIMITED;
+        }
+        self.last_seq = s.seq;
+        if now % SNAPSHOT_EVERY == 0 {
+            kept.save(self.ctrl.state(), self.est.state(), &self.n);
+        }
+        true
+    }
+
     /// One control period: the ACTUATOR frame to write.
     pub fn period(&mut self, kept: &mut Retained) -> Actuator {
         self.n.period = self.n.period.wrapping_add(1);
@@ -233,67 +317,12 @@ impl Loop {
         match self.pending.take() {
             None => st |= status::STALE,
             Some(s) if self.anchor && self.est.state().steps > 0 => {
-                // After a warm boot or a watchdog trip: the encoders' and the clock's
-                // reference become this frame's; no step.
-                let mut es = *self.est.state();
-                es.counts_prev = s.enc.map(|e| e as u32);
-                es.ticks_prev = now;
-                if self.est.restore(es).is_ok() {
-                    self.clock.reset();
-                    let _ = self.clock.interval(now);
-                    self.anchor = false;
-                    fed = true;
-                    self.last_seq = s.seq;
-                }
+                fed = self.reanchor(&s, now);
                 st |= status::EST_REJECT;
             }
             Some(s) => {
                 self.anchor = false;
-                let u = self.duty.map(|d| volts_of(d, self.u_max));
-                let inp = EstimatorInput {
-                    dt: 0.0,
-                    counts: s.enc.map(|e| e as u32),
-                    gyro_z: s.gyro,
-                    u: Some(Vector3::from(u)),
-                    pose_fix: s.fix.map(|xi| PoseFix {
-                        xi: Vector3::from(xi),
-                        age: 0.0,
-                    }),
-                };
-                match self.est.update_at_ticks(now, PERIOD_S, &inp) {
-                    Err(_) => st |= status::EST_REJECT,
-                    Ok(e) => {
-                        let dt = self.clock.interval(now).unwrap_or(0.0);
-                        let input = Input {
-                            dt,
-                            xi: e.xi,
-                            xi_dot: e.xi_dot,
-                            xi_d: Vector3::from(s.q_d),
-                            xi_d_dot: Vector3::from(s.dq_d),
-                            xi_d_ddot: Vector3::from(s.ddq_d),
-                        };
-                        match self.ctrl.step(&input) {
-                            Err(_) => st |= status::CTL_REJECT,
-                            Ok(o) => {
-                                for i in 0..3 {
-                                    self.duty[i] = duty_of(o.u[i], self.u_max);
-                                    let r = o.e[i].abs() / o.rho[i];
-                                    if r > ratio {
-                                        ratio = r;
-                                    }
-                                }
-                                if o.traction_limited {
-                                    st |= status::TRACTION_LIMITED;
-                                }
-                                fed = true;
-                                self.last_seq = s.seq;
-                                if now % SNAPSHOT_EVERY == 0 {
-                                    kept.save(self.ctrl.state(), self.est.state(), &self.n);
-                                }
-                            }
-                        }
-                    }
-                }
+                fed = self.step_on(&s, now, kept, &mut st, &mut ratio);
             }
         }
         if fed {

@@ -229,7 +229,10 @@ mod tests {
         let c = crate::tests::ctrl_state();
         let e = crate::tests::est_state();
         let mut buf = [0u32; WORDS + 8];
-        let mut w = Put { buf: &mut buf, n: 0 };
+        let mut w = Put {
+            buf: &mut buf,
+            n: 0,
+        };
         put_all(&mut w, &c, &e, &Counters::default());
         assert_eq!(w.n, WORDS);
         assert_eq!(buf[WORDS..], [0; 8]);

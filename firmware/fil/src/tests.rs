@@ -9,11 +9,15 @@ use crate::wire::{parse_actuator, sensor_payload, tick_payload};
 use omrctl_core::PaperCase;
 
 pub(crate) fn ctrl_state() -> CtrlState {
-    Ctrl::new(params(PaperCase::Case1).unwrap()).unwrap().snapshot()
+    Ctrl::new(params(PaperCase::Case1).unwrap())
+        .unwrap()
+        .snapshot()
 }
 
 pub(crate) fn est_state() -> EstState {
-    *Est::new(EstimatorParams::default(), robot()).unwrap().state()
+    *Est::new(EstimatorParams::default(), robot())
+        .unwrap()
+        .state()
 }
 
 pub(crate) fn boot(kept: &Retained, watchdog: bool) -> (Device, Vec<u8>) {
@@ -77,7 +81,13 @@ pub(crate) fn feed(d: &mut Device, kept: &mut Retained, bytes: &[u8]) -> Vec<Act
     out
 }
 
-fn run(d: &mut Device, kept: &mut Retained, seq0: u16, periods: u16, sensor: bool) -> Vec<Actuator> {
+fn run(
+    d: &mut Device,
+    kept: &mut Retained,
+    seq0: u16,
+    periods: u16,
+    sensor: bool,
+) -> Vec<Actuator> {
     let mut out = Vec::new();
     for k in 0..periods {
         out.extend(feed(d, kept, &period_bytes(seq0.wrapping_add(k), sensor)));
@@ -100,7 +110,9 @@ fn one_actuator_frame_per_tick_and_duties_follow_the_controller() {
     let (mut d, _) = boot(&kept, true);
     let out = run(&mut d, &mut kept, 0, 200, true);
     assert_eq!(out.len(), 200);
-    assert!(out.iter().all(|a| a.status & !status::TRACTION_LIMITED == 0));
+    assert!(out
+        .iter()
+        .all(|a| a.status & !status::TRACTION_LIMITED == 0));
     assert_eq!(out[199].seq_echo, 199);
     // A pose error drives the wheels.
     assert!(out[199].duty.iter().any(|&x| x != 0));
@@ -139,7 +151,10 @@ fn the_watchdog_zeroes_the_outputs_within_50_periods_and_the_ablation_does_not()
             }
             assert_eq!(stall.last().unwrap().wd_trips, 1);
         } else {
-            assert!(stall.iter().all(|a| a.duty == last), "ablation: held for ever");
+            assert!(
+                stall.iter().all(|a| a.duty == last),
+                "ablation: held for ever"
+            );
             assert_eq!(stall.last().unwrap().wd_trips, 0);
         }
     }
@@ -229,12 +244,23 @@ fn warm_start_continues_from_the_snapshot_and_cold_start_from_the_preset() {
     let mut p = [0u8; 96];
     cobs::decode(&hello[..hello.len() - 1], &mut p).unwrap();
     assert_eq!(p[3], 1, "HELLO says warm");
-    assert_eq!(w.lp.ctrl().state().steps, 200, "the newest snapshot: period 200");
-    assert_ne!(w.lp.ctrl().state().est, ctrl_state().est, "adapted estimates kept");
+    assert_eq!(
+        w.lp.ctrl().state().steps,
+        200,
+        "the newest snapshot: period 200"
+    );
+    assert_ne!(
+        w.lp.ctrl().state().est,
+        ctrl_state().est,
+        "adapted estimates kept"
+    );
     let out = run(&mut w, &mut kept, 250, 5, true);
     assert_ne!(out[0].status & status::EST_REJECT, 0, "re-anchors first");
     assert!(out.iter().all(|a| a.status & status::WARM != 0));
-    assert_eq!(out[1].status & !(status::WARM | status::TRACTION_LIMITED), 0);
+    assert_eq!(
+        out[1].status & !(status::WARM | status::TRACTION_LIMITED),
+        0
+    );
     // Cold after COMMAND forget.
     let mut f = [0u8; 40];
     let n = tick_payload(9, Some(wire::OP_FORGET), &mut p);
@@ -285,7 +311,11 @@ fn garbage_never_puts_nan_or_out_of_range_duty_on_the_wire() {
                     seq: round,
                     enc: [rng(&mut s) as i32, 0, rng(&mut s) as i32 % 50],
                     gyro: f(&mut s),
-                    fix: if rng(&mut s) % 2 == 0 { Some([f(&mut s), 0.0, 0.1]) } else { None },
+                    fix: if rng(&mut s) % 2 == 0 {
+                        Some([f(&mut s), 0.0, 0.1])
+                    } else {
+                        None
+                    },
                     q_d: [f(&mut s), 0.01, 0.0],
                     dq_d: [0.0, f(&mut s), 0.0],
                     ddq_d: [0.0, 0.0, f(&mut s)],

@@ -326,14 +326,20 @@ mod tests {
         let n = sensor_payload(&sensor(), &mut buf);
         assert_eq!(n, HEADER + SENSOR_BODY + CRC);
         assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Sensor(sensor())));
-        let s = Sensor { fix: None, ..sensor() };
+        let s = Sensor {
+            fix: None,
+            ..sensor()
+        };
         let n = sensor_payload(&s, &mut buf);
         assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Sensor(s)));
         let n = tick_payload(7, None, &mut buf);
         assert_eq!(n, 7);
         assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Tick { seq: 7 }));
         let n = tick_payload(8, Some(OP_FORGET), &mut buf);
-        assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Command { seq: 8, op: 1 }));
+        assert_eq!(
+            parse_host(&buf[..n]),
+            Ok(HostFrame::Command { seq: 8, op: 1 })
+        );
         let n = tick_payload(8, Some(9), &mut buf);
         assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field), "unknown op");
     }

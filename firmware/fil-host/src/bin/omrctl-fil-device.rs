@@ -64,7 +64,12 @@ fn boot(cfg: Config, kept: &Retained, s: &mut TcpStream) -> std::io::Result<Devi
     Ok(d)
 }
 
-fn serve(cfg: Config, kept: &mut Retained, mut s: TcpStream, reset: &AtomicBool) -> std::io::Result<()> {
+fn serve(
+    cfg: Config,
+    kept: &mut Retained,
+    mut s: TcpStream,
+    reset: &AtomicBool,
+) -> std::io::Result<()> {
     s.set_nodelay(true)?;
     s.set_read_timeout(Some(Duration::from_millis(20)))?;
     reset.store(false, Ordering::SeqCst);
@@ -139,7 +144,10 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    eprintln!("omrctl-fil-device: listening on {} (case {})", args.listen, args.cfg.case);
+    eprintln!(
+        "omrctl-fil-device: listening on {} (case {})",
+        args.listen, args.cfg.case
+    );
     let mut kept = Retained::EMPTY;
     for c in l.incoming() {
         match c.and_then(|s| serve(args.cfg, &mut kept, s, &reset)) {

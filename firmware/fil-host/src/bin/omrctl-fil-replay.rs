@@ -46,10 +46,15 @@ fn run() -> Result<String, String> {
         })
         .ok_or("the log's first firmware frame is no HELLO")?;
     let pc = case_of(case).ok_or(format!("HELLO reports case {case}"))?;
-    let cfg = Config { watchdog, imp, case };
+    let cfg = Config {
+        watchdog,
+        imp,
+        case,
+    };
     let mut kept = Retained::EMPTY;
     let mut tx = Tx::new();
-    let boot = |kept: &Retained, tx: &mut Tx| boot_device(pc, cfg, kept, tx).map_err(|e| e.to_string());
+    let boot =
+        |kept: &Retained, tx: &mut Tx| boot_device(pc, cfg, kept, tx).map_err(|e| e.to_string());
     let mut d = boot(&kept, &mut tx)?;
     let mut got: Vec<u8> = tx.bytes().to_vec();
     let mut resets = 0;

@@ -10,12 +10,12 @@
 //!
 //! The firmware's measurement build replays such a log on the Cortex-M4F and compares
 //! its bytes with the log's (scripts/fil-check).
-use omrctl_fw_ctl::Vector3;
 use omrctl_core::kinematics::h_matrix;
 use omrctl_fil::snap::Retained;
 use omrctl_fil::wire::{self, parse_actuator, sensor_payload, tick_payload, Sensor};
 use omrctl_fil::{boot_device, volts_of, Config, Tx};
 use omrctl_fil_host::case_of;
+use omrctl_fw_ctl::Vector3;
 use omrctl_testbed::{circle, Plant};
 use std::process::ExitCode;
 
@@ -37,7 +37,9 @@ fn framed(p: &[u8]) -> Vec<u8> {
 
 fn run() -> Result<String, String> {
     let mut a = std::env::args().skip(1);
-    let out = a.next().ok_or("usage: omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults]")?;
+    let out = a.next().ok_or(
+        "usage: omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults]",
+    )?;
     let (mut periods, mut case, mut fix_every, mut faults) = (2000u32, 1u8, 20u32, false);
     while let Some(k) = a.next() {
         let mut num = |name: &str| -> Result<u32, String> {
@@ -54,7 +56,11 @@ fn run() -> Result<String, String> {
         }
     }
     let pc = case_of(case).ok_or("--case must be 1 or 2")?;
-    let cfg = Config { watchdog: true, imp: 0, case };
+    let cfg = Config {
+        watchdog: true,
+        imp: 0,
+        case,
+    };
     let plant = Plant::default();
     let (r, l) = (plant.model.r, plant.model.l);
     let quantum = 2.0 * std::f64::consts::PI / 2048.0;
@@ -130,7 +136,9 @@ fn run() -> Result<String, String> {
         log.rec(1, &got);
         let mut pl = [0u8; 96];
         let m = omrctl_fil::cobs::decode(&got[..got.len() - 1], &mut pl).ok_or("bad frame")?;
-        let act = parse_actuator(&pl[..m]).map_err(|e| format!("{e:?}"))?.ok_or("no ACTUATOR")?;
+        let act = parse_actuator(&pl[..m])
+            .map_err(|e| format!("{e:?}"))?
+            .ok_or("no ACTUATOR")?;
         frames += 1;
         let u = Vector3::from(act.duty.map(|d| f64::from(volts_of(d, 12.0))));
         // The verdict on the plant's true error (not the estimate): max |e_i|/ρ_i(t) over
