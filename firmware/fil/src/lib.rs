@@ -301,7 +301,7 @@ impl Loop {
             *st |= status::TRACTION_LIMITED;
         }
         self.last_seq = s.seq;
-        if now % SNAPSHOT_EVERY == 0 {
+        if now.is_multiple_of(SNAPSHOT_EVERY) {
             kept.save(self.ctrl.state(), self.est.state(), &self.n);
         }
         true

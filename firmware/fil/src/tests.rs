@@ -144,8 +144,8 @@ fn the_watchdog_zeroes_the_outputs_within_50_periods_and_the_ablation_does_not()
                     assert_eq!(a.duty, [0; 3], "zero at {since}");
                 } else if since > HOLD_PERIODS {
                     assert_ne!(a.status & status::RAMP, 0);
-                    for i in 0..3 {
-                        assert!(a.duty[i].unsigned_abs() <= last[i].unsigned_abs());
+                    for (d, l) in a.duty.iter().zip(last) {
+                        assert!(d.unsigned_abs() <= l.unsigned_abs());
                     }
                 }
             }
@@ -311,7 +311,7 @@ fn garbage_never_puts_nan_or_out_of_range_duty_on_the_wire() {
                     seq: round,
                     enc: [rng(&mut s) as i32, 0, rng(&mut s) as i32 % 50],
                     gyro: f(&mut s),
-                    fix: if rng(&mut s) % 2 == 0 {
+                    fix: if rng(&mut s).is_multiple_of(2) {
                         Some([f(&mut s), 0.0, 0.1])
                     } else {
                         None
@@ -333,7 +333,7 @@ fn garbage_never_puts_nan_or_out_of_range_duty_on_the_wire() {
             }
             _ => {}
         }
-        bytes.extend(period_bytes(round, rng(&mut s) % 3 != 0));
+        bytes.extend(period_bytes(round, !rng(&mut s).is_multiple_of(3)));
         for a in feed(&mut d, &mut kept, &bytes) {
             frames += 1;
             assert!(a.xi_ratio.is_finite() && a.xi_ratio >= 0.0);

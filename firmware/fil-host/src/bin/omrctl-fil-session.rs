@@ -99,7 +99,7 @@ fn run() -> Result<String, String> {
             seq: k as u16,
             enc: [0, 1, 2].map(|i| (phi[i] / quantum).floor() as i64 as i32),
             gyro: xd[2] as f32,
-            fix: (fix_every > 0 && k % fix_every == 0).then(|| f(xi)),
+            fix: (fix_every > 0 && k.is_multiple_of(fix_every)).then(|| f(xi)),
             q_d: f(q),
             dq_d: f(dq),
             ddq_d: f(ddq),
@@ -111,7 +111,7 @@ fn run() -> Result<String, String> {
         rng ^= rng >> 17;
         rng ^= rng << 5;
         if faults {
-            if stall.contains(&k) || rng % 100 == 0 {
+            if stall.contains(&k) || rng.is_multiple_of(100) {
                 bytes.clear();
             } else if k % 97 == 50 {
                 let i = (rng as usize) % (bytes.len() - 1);
