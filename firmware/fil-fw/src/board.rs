@@ -7,7 +7,6 @@
 #![no_std]
 #![no_main]
 
-#[allow(dead_code)]
 mod hw;
 
 use core::panic::PanicInfo;
@@ -55,8 +54,11 @@ fn main() -> ! {
     let mut done = TICKS.load(Ordering::Acquire);
     let mut overruns = 0u32;
     loop {
-        if let Some(b) = hw::uart_read() {
-            dev.receive(b, kept);
+        match hw::uart_read() {
+            Some(b) => {
+                dev.receive(b, kept);
+            }
+            None => hw::idle(),
         }
         let now = TICKS.load(Ordering::Acquire);
         if now != done {
