@@ -1,5 +1,6 @@
 //! The firmware-in-the-loop firmware, BOARD mode (what a robot runs): SysTick interrupts
-//! at the control rate (1 kHz) pace the periods; UART0 is polled in between and the last
+//! at the control rate (1 kHz) pace the periods; USART1's receive interrupt fills a ring
+//! that the main loop drains between periods (sleeping in `WFI` otherwise), and the last
 //! valid SENSOR frame received before a period is that period's (TICK frames are decoded
 //! and ignored). One ACTUATOR frame is written per period. No semihosting: on a board the
 //! paper case is the build's (`OMRCTL_FIL_CASE`, default 1). An overrun (a period still
@@ -50,15 +51,13 @@ fn main() -> ! {
         panic!()
     };
     hw::uart_write(tx.bytes());
+    hw::uart_rx_interrupt();
     systick_start();
     let mut done = TICKS.load(Ordering::Acquire);
     let mut overruns = 0u32;
     loop {
-        match hw::uart_read() {
-            Some(b) => {
-                dev.receive(b, kept);
-            }
-            None => hw::idle(),
+        while let Some(b) = hw::RX.take() {
+            dev.receive(b, kept);
         }
         let now = TICKS.load(Ordering::Acquire);
         if now != done {
@@ -66,7 +65,18 @@ fn main() -> ! {
             done = now;
             dev.period(kept, &mut tx);
             hw::uart_write(tx.bytes());
+        } else {
+            // Sleep until a byte or the next SysTick.
+            hw::RX.wait();
         }
+    }
+}
+
+/// Every interrupt without a handler of its own; USART1's fills the receive ring.
+#[exception]
+unsafe fn DefaultHandler(irqn: i16) {
+    if irqn == hw::USART1_IRQ {
+        hw::RX.fill();
     }
 }
 

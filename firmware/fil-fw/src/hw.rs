@@ -1,6 +1,7 @@
 //! What both builds share: the CMSDK UART, the retained snapshot, the embedded
 //! parameters and the device's boot.
 use core::ptr::{read_volatile, write_volatile};
+use core::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
 use omrctl_core::EstimatorParams;
 use omrctl_fil::snap::Retained;
 use omrctl_fil::{robot, Config, Device, Tx};
@@ -42,20 +43,79 @@ pub fn uart_read() -> Option<u8> {
     }
 }
 
-/// Between polls of an empty receiver: a pause without a device access. QEMU takes its
-/// global lock for every device register read, and a guest polling back to back keeps
-/// the thread that moves the socket's bytes into the USART (one at a time) from getting
-/// it. On a board it only delays the reaction to a byte by the pause.
-#[inline(never)]
-pub fn idle() {
-    for _ in 0..IDLE_SPINS {
-        // SAFETY: an empty asm statement: keeps the loop from being removed.
-        unsafe { core::arch::asm!("", options(nomem, nostack, preserves_flags)) };
+/// The USART1 interrupt (STM32F405 position 37) and the receive ring it fills.
+pub const USART1_IRQ: i16 = 37;
+const CR1_RXNEIE: u32 = 1 << 5;
+const NVIC_ISER1: *mut u32 = 0xE000_E104 as *mut u32;
+const RING: usize = 256;
+
+/// Bytes received by the interrupt, not yet taken by the main loop: a single-producer
+/// (the interrupt), single-consumer (the main loop) ring of atomics, so no `unsafe` and
+/// no lock.
+pub struct Ring {
+    buf: [AtomicU8; RING],
+    head: AtomicUsize,
+    tail: AtomicUsize,
+}
+
+#[allow(clippy::declare_interior_mutable_const)]
+const ZERO: AtomicU8 = AtomicU8::new(0);
+
+/// The receive ring of USART1.
+pub static RX: Ring = Ring {
+    buf: [ZERO; RING],
+    head: AtomicUsize::new(0),
+    tail: AtomicUsize::new(0),
+};
+
+impl Ring {
+    /// In the interrupt: moves the waiting byte into the ring (reading DR clears RXNE
+    /// and with it the interrupt). A full ring drops the byte: the frame it was in fails
+    /// its CRC (the host never has more than a period's ~90 bytes in flight).
+    pub fn fill(&self) {
+        while let Some(b) = uart_read() {
+            let h = self.head.load(Ordering::Relaxed);
+            if h.wrapping_sub(self.tail.load(Ordering::Acquire)) < RING {
+                self.buf[h % RING].store(b, Ordering::Relaxed);
+                self.head.store(h.wrapping_add(1), Ordering::Release);
+            }
+        }
+    }
+
+    /// In the main loop: the next byte, if any.
+    pub fn take(&self) -> Option<u8> {
+        let t = self.tail.load(Ordering::Relaxed);
+        if t == self.head.load(Ordering::Acquire) {
+            return None;
+        }
+        let b = self.buf[t % RING].load(Ordering::Relaxed);
+        self.tail.store(t.wrapping_add(1), Ordering::Release);
+        Some(b)
+    }
+
+    /// Waits (`WFI`) until the ring holds a byte, without the race of an interrupt
+    /// arriving between the check and the sleep: interrupts are masked around both, and
+    /// `WFI` wakes on a pending interrupt even while masked.
+    pub fn wait(&self) {
+        // SAFETY: CPSID/WFI/CPSIE only mask, sleep and unmask interrupts.
+        unsafe {
+            core::arch::asm!("cpsid i", options(nomem, nostack, preserves_flags));
+            if self.tail.load(Ordering::Relaxed) == self.head.load(Ordering::Acquire) {
+                core::arch::asm!("wfi", options(nomem, nostack, preserves_flags));
+            }
+            core::arch::asm!("cpsie i", options(nomem, nostack, preserves_flags));
+        }
     }
 }
 
-/// The pause's iterations (a few instructions each).
-const IDLE_SPINS: u32 = 500;
+/// Enables USART1's receive interrupt (after [`uart_init`]).
+pub fn uart_rx_interrupt() {
+    // SAFETY: MMIO registers of USART1 and the NVIC, used by this program only.
+    unsafe {
+        write_volatile(CR1, CR1_UE | CR1_TE | CR1_RE | CR1_RXNEIE);
+        write_volatile(NVIC_ISER1, 1 << (USART1_IRQ - 32));
+    }
+}
 
 /// Writes `bytes`, waiting while the transmit register is full.
 pub fn uart_write(bytes: &[u8]) {

@@ -1,5 +1,6 @@
 //! The firmware-in-the-loop firmware, LOCKSTEP mode (what the host's MuJoCo run drives):
-//! UART0 polled; every TICK frame from the host is one control period, answered with one
+//! USART1's receive interrupt fills a ring, the main loop sleeps (`WFI`) while it is
+//! empty; every TICK frame from the host is one control period, answered with one
 //! ACTUATOR frame. The paper case comes from QEMU's `-append "case=N"` (semihosting's
 //! command line; default 1). See docs/firmware.md, "Firmware in the loop".
 #![no_std]
@@ -11,7 +12,7 @@ mod hw;
 mod semihosting;
 
 use core::panic::PanicInfo;
-use cortex_m_rt::entry;
+use cortex_m_rt::{entry, exception};
 use omrctl_fil::Tx;
 
 /// `case=2` on the command line selects paper Case 2; anything else Case 1.
@@ -36,15 +37,24 @@ fn main() -> ! {
         semihosting::exit(3);
     };
     hw::uart_write(tx.bytes());
+    hw::uart_rx_interrupt();
     loop {
-        match hw::uart_read() {
+        match hw::RX.take() {
             Some(b) => {
                 if dev.push(b, kept, &mut tx) {
                     hw::uart_write(tx.bytes());
                 }
             }
-            None => hw::idle(),
+            None => hw::RX.wait(),
         }
+    }
+}
+
+/// Every interrupt without a handler of its own; USART1's fills the receive ring.
+#[exception]
+unsafe fn DefaultHandler(irqn: i16) {
+    if irqn == hw::USART1_IRQ {
+        hw::RX.fill();
     }
 }
 
