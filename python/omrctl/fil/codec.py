@@ -128,9 +128,7 @@ class SensorFrame:
 
     def body(self) -> bytes:
         fix = self.fix if self.fix is not None else (0.0, 0.0, 0.0)
-        return _SENSOR.pack(
-            *self.enc, self.gyro, int(self.fix is not None), *fix, *self.q_d, *self.dq_d, *self.ddq_d
-        )
+        return _SENSOR.pack(*self.enc, self.gyro, int(self.fix is not None), *fix, *self.q_d, *self.dq_d, *self.ddq_d)
 
     @classmethod
     def parse(cls, seq: int, body: bytes) -> SensorFrame:
@@ -138,7 +136,9 @@ class SensorFrame:
         if v[4] not in (0, 1):
             raise DecodeError(f"SENSOR: fix_valid must be 0 or 1, got {v[4]}")
         fix = (v[5], v[6], v[7]) if v[4] == 1 else None
-        return cls(seq, (v[0], v[1], v[2]), v[3], fix, (v[8], v[9], v[10]), (v[11], v[12], v[13]), (v[14], v[15], v[16]))
+        return cls(
+            seq, (v[0], v[1], v[2]), v[3], fix, (v[8], v[9], v[10]), (v[11], v[12], v[13]), (v[14], v[15], v[16])
+        )
 
 
 @dataclass(frozen=True)
@@ -209,8 +209,10 @@ class ActuatorFrame:
 
     def sane(self) -> bool:
         """Duties within +-32767 and a finite, non-negative ``xi_ratio``."""
-        return all(-DUTY_FULL <= d <= DUTY_FULL for d in self.duty) and math.isfinite(self.xi_ratio) and (
-            self.xi_ratio >= 0.0
+        return (
+            all(-DUTY_FULL <= d <= DUTY_FULL for d in self.duty)
+            and math.isfinite(self.xi_ratio)
+            and (self.xi_ratio >= 0.0)
         )
 
 
@@ -246,23 +248,26 @@ _PARSERS: dict[int, tuple[int, type[Frame]]] = {
 
 
 def cobs_encode(data: bytes) -> bytes:
-    """Consistent overhead byte stuffing: ``data`` without any 0x00 (the delimiter is
-    not included)."""
-    out = bytearray([0])
-    code_at, code = 0, 1
-    for b in data:
+    """Consistent overhead byte stuffing (Cheshire and Baker's canonical form): ``data``
+    without any 0x00 (the delimiter is not included)."""
+    out = bytearray()
+    block = bytearray()
+    last = len(data) - 1
+    for i, b in enumerate(data):
         if b == 0:
-            out[code_at] = code
-            code_at, code = len(out), 1
-            out.append(0)
+            out.append(len(block) + 1)
+            out += block
+            block.clear()
             continue
-        out.append(b)
-        code += 1
-        if code == 0xFF:
-            out[code_at] = code
-            code_at, code = len(out), 1
-            out.append(0)
-    out[code_at] = code
+        block.append(b)
+        if len(block) == 0xFE:
+            out.append(0xFF)
+            out += block
+            block.clear()
+            if i == last:  # a full block at the end: no empty block follows
+                return bytes(out)
+    out.append(len(block) + 1)
+    out += block
     return bytes(out)
 
 

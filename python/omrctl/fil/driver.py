@@ -69,7 +69,7 @@ class FilConfig:
     fix_sigma: tuple[float, float, float] = (0.002, 0.002, 0.002)
     seed: int = 0
     timeout: float = 2.0
-    faults: FaultPlan = FaultPlan()
+    faults: FaultPlan = field(default_factory=FaultPlan)
 
     def __post_init__(self) -> None:
         if self.case not in (1, 2):
@@ -138,10 +138,12 @@ class _Receiver:
         self.queue: list[Any] = []
 
     def next_actuator(self, timeout: float) -> ActuatorFrame | None:
-        return self._next(ActuatorFrame, timeout)
+        f = self._next(ActuatorFrame, timeout)
+        return f if isinstance(f, ActuatorFrame) else None
 
     def next_hello(self, timeout: float) -> HelloFrame | None:
-        return self._next(HelloFrame, timeout)
+        f = self._next(HelloFrame, timeout)
+        return f if isinstance(f, HelloFrame) else None
 
     def _next(self, kind: type[Any], timeout: float) -> Any:
         deadline = time.monotonic() + timeout

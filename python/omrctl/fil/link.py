@@ -160,6 +160,8 @@ class TcpLink:
         self.device.close()
 
 
-def start_device(argv: Sequence[str], uart_port: int, *, monitor_port: int | None = None, name: str = "device") -> TcpLink:
+def start_device(
+    argv: Sequence[str], uart_port: int, *, monitor_port: int | None = None, name: str = "device"
+) -> TcpLink:
     """Start ``argv`` (which listens on ``uart_port``) and connect a :class:`TcpLink`."""
     return TcpLink(Device(argv, uart_port, monitor_port=monitor_port), name)

@@ -2,7 +2,8 @@
 link spec (estimator, controller, watchdog, snapshot) on :class:`omrctl.Estimator` and an
 f32 :class:`omrctl.Controller`, behind the same bytes as the firmware.
 
-It is a model of the firmware's loop, not the firmware: its actuator frames are not the
+After a gap longer than the estimator's ``dt_max`` it starts the estimator afresh at its
+last pose.  It is a model of the firmware's loop, not the firmware: its actuator frames are not the
 firmware's bit for bit (the firmware's estimator runs in f32).  The switches ``watchdog``
 and ``mute_after`` exist for ablations (a loop without watchdog; a device that stops
 answering).
@@ -57,6 +58,8 @@ class _Loop:
         self.duty = (0, 0, 0)
         self.held_duty = (0, 0, 0)
         self.seq_echo = 0
+        self.est_t: float | None = None
+        self.est_xi: list[float] | None = None
 
 
 class LoopbackDevice:
@@ -167,12 +170,17 @@ class LoopbackDevice:
         u = [d * self.u_max / DUTY_FULL for d in lp.duty]
         fix = (list(s.fix), 0.0) if s.fix is not None else None
         status = 0
+        if lp.est_t is not None and lp.est_xi is not None and t - lp.est_t > lp.estimator.params.dt_max:
+            # a gap longer than the estimator bridges: start it afresh at its last pose
+            est0 = lp.estimator.params.replace(pose_0=lp.est_xi)
+            lp.estimator = _omrctl.Estimator(est0, self._args[2])
         try:
             est = lp.estimator.update(t, counts, s.gyro, u=u, pose_fix=fix)
         except ValueError:
             self._ratio = 0.0
             return 1 << Status.EST_REJECT
         xi, xi_dot = est.xi, est.xi_dot
+        lp.est_t, lp.est_xi = t, [float(v) for v in xi]
         try:
             out = lp.controller.step(t, xi, xi_dot, s.q_d, s.dq_d, s.ddq_d)
         except ValueError:

@@ -1,0 +1,110 @@
+"""The lockstep driver on MuJoCo against the Python model of the firmware's loop (the
+loopback): one SENSOR + 0x00 + TICK per period, one ACTUATOR back, the duties applied as
+volts, the wire log, resets, and a verdict (never a hang) when the firmware goes quiet."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import omrctl.mujoco
+
+pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
+
+import omrctl
+from omrctl.fil.codec import (
+    DUTY_FULL,
+    ActuatorFrame,
+    CommandFrame,
+    FrameReader,
+    HelloFrame,
+    SensorFrame,
+    TickFrame,
+    encode,
+)
+from omrctl.fil.driver import FilConfig, FilTrace, robot_model, run_lockstep
+from omrctl.fil.faults import FaultPlan
+from omrctl.fil.loopback import LoopbackDevice, LoopbackLink
+from omrctl.fil.verdict import judge
+from omrctl.fil.wire import Record, WireLog, read_wire
+
+
+def loopback(config: FilConfig, **kwargs: object) -> LoopbackLink:
+    est = omrctl.EstimatorParams(pose_0=list(config.xi0), counts_per_rev=config.counts_per_rev)
+    return LoopbackLink(LoopbackDevice(config.params(), est, robot_model(), **kwargs))  # type: ignore[arg-type]
+
+
+def run(config: FilConfig, wire: Path | None = None, **kwargs: object) -> FilTrace:
+    log = WireLog(wire) if wire is not None else None
+    try:
+        return run_lockstep(loopback(config, **kwargs), config, wire=log, progress=False)
+    finally:
+        if log is not None:
+            log.close()
+
+
+def test_a_clean_run_holds_the_funnel_one_frame_each_way_per_period(tmp_path: Path) -> None:
+    cfg = FilConfig(case=1, duration=1.5)
+    trace = run(cfg, tmp_path / "wire.bin")
+    assert trace.completed and trace.t.size == cfg.periods == 1501
+    v = judge(trace, cfg.params(), periods=cfg.periods)
+    assert v.passed and v.funnel_held and v.max_ratio < 1.0
+    # the voltages applied are the duties' Q15 fractions of u_max
+    u_max = float(cfg.params().u_max)
+    assert np.array_equal(trace.u, trace.duty * u_max / DUTY_FULL)
+    assert np.abs(trace.duty).max() > 1000  # the loop did drive the robot
+    assert np.array_equal(trace.seq_echo, np.arange(cfg.periods) & 0xFFFF)
+    records = read_wire(tmp_path / "wire.bin")
+    out = [data for kind, data in records if kind is Record.TO_FIRMWARE]
+    assert len(out) == cfg.periods
+    for k in (0, 700, 1500):
+        frames = [f for f, _ in FrameReader().feed(out[k])]
+        assert isinstance(frames[0], SensorFrame) and frames[0].seq == k
+        assert frames[1] == TickFrame(k)
+        assert out[k].endswith(b"\x00\x00" + encode(TickFrame(k)))
+    back = b"".join(data for kind, data in records if kind is Record.FROM_FIRMWARE)
+    got = [f for f, _ in FrameReader().feed(back)]
+    assert isinstance(got[0], HelloFrame) and got[0].boot == 0
+    assert [type(f) for f in got[1:]] == [ActuatorFrame] * cfg.periods
+
+
+def test_the_reference_of_each_period_is_the_circle_at_its_time(tmp_path: Path) -> None:
+    cfg = FilConfig(duration=0.2)
+    run(cfg, tmp_path / "w.bin")
+    out = [d for kind, d in read_wire(tmp_path / "w.bin") if kind is Record.TO_FIRMWARE]
+    frame = FrameReader().feed(out[150])[0][0]
+    assert isinstance(frame, SensorFrame)
+    want = omrctl.Circle()(0.15)
+    assert np.allclose(frame.q_d, want[0], atol=1e-7) and np.allclose(frame.ddq_d, want[2], atol=1e-7)
+    assert frame.fix is None  # 50 Hz fixes: none at period 150
+    assert FrameReader().feed(out[160])[0][0].fix is not None  # type: ignore[union-attr]
+
+
+def test_a_silent_firmware_gives_a_verdict_not_a_hang() -> None:
+    cfg = FilConfig(duration=1.0, timeout=0.05)
+    t0 = time.perf_counter()
+    trace = run(cfg, mute_after=300)
+    assert time.perf_counter() - t0 < 30.0
+    assert not trace.completed and trace.t.size == 300
+    assert trace.error is not None and "period 300" in trace.error
+    v = judge(trace, cfg.params(), periods=cfg.periods)
+    assert not v.alive and not v.passed
+
+
+@pytest.mark.parametrize(("kind", "boot"), [("warm", 1), ("cold", 0)])
+def test_a_reset_mid_run_is_logged_and_answered_by_a_hello(tmp_path: Path, kind: str, boot: int) -> None:
+    cfg = FilConfig(duration=1.0, faults=FaultPlan(resets=((0.5, kind),)))  # type: ignore[arg-type]
+    trace = run(cfg, tmp_path / "wire.bin")
+    assert trace.completed and trace.resets == [(500, kind)]
+    assert [(k, h.boot) for k, h in trace.hellos] == [(0, 0), (500, boot)]
+    records = read_wire(tmp_path / "wire.bin")
+    at = [i for i, (r, _) in enumerate(records) if r is Record.RESET]
+    assert len(at) == 1 and records[at[0]][1] == b"\x00"
+    before = records[at[0] - 1]
+    commanded = before[0] is Record.TO_FIRMWARE and before[1] == encode(CommandFrame(500, 1))
+    assert commanded == (kind == "cold")
+    warm = trace.status[500:] >> 5 & 1
+    assert bool(warm.all()) == (kind == "warm") and not (trace.status[:500] >> 5 & 1).any()

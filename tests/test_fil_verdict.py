@@ -1,0 +1,130 @@
+"""The verdict of a firmware-in-the-loop run, each part with its ablation: the watchdog
+(a loop without one fails the stall verdict), the wire checks, the funnel, the replay
+and the recording of ``omrctl fil``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import omrctl.mujoco
+
+pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
+
+import omrctl
+from omrctl.fil.cli import main
+from omrctl.fil.driver import FilConfig, FilTrace, robot_model, run_lockstep
+from omrctl.fil.faults import Fate, FaultPlan
+from omrctl.fil.loopback import LoopbackDevice, LoopbackLink
+from omrctl.fil.record import run_replay
+from omrctl.fil.verdict import Gap, gaps, judge
+
+STALL = FilConfig(duration=1.6, faults=FaultPlan(stalls=((0.8, 0.2),)))
+
+
+def run(config: FilConfig, *, watchdog: bool = True) -> FilTrace:
+    est = omrctl.EstimatorParams(pose_0=list(config.xi0), counts_per_rev=config.counts_per_rev)
+    dev = LoopbackDevice(config.params(), est, robot_model(), watchdog=watchdog)
+    return run_lockstep(LoopbackLink(dev), config, progress=False)
+
+
+@pytest.fixture(scope="module")
+def stalled() -> FilTrace:
+    return run(STALL)
+
+
+def test_gaps_find_the_first_all_zero_period() -> None:
+    valid = np.ones(200, dtype=bool)
+    valid[100:170] = False  # last valid frame at 99
+    duty = np.full((200, 3), 100, dtype=np.int64)
+    duty[149:170] = 0  # zero from 50 periods after it
+    (g,) = gaps(valid, duty)
+    assert g == Gap(100, 169, 149) and g.watchdog_ok()
+    duty[149] = (0, 1, 0)  # one period late
+    (late,) = gaps(valid, duty)
+    assert late.zero_at == 150 and not late.watchdog_ok()
+    duty[150:170] = 7  # never zero
+    assert gaps(valid, duty)[0].zero_at is None and not gaps(valid, duty)[0].watchdog_ok()
+
+
+def test_short_gaps_and_a_gap_before_the_first_frame_are_not_judged() -> None:
+    valid = np.ones(300, dtype=bool)
+    valid[:80] = False  # no frame yet: nothing to count from
+    valid[150:170] = False  # 20 periods: the watchdog need not act
+    duty = np.full((300, 3), 5, dtype=np.int64)
+    (g,) = gaps(valid, duty)
+    assert g.first == 150 and g.length == 20 and g.watchdog_ok()
+
+
+def test_the_watchdog_zeroes_the_outputs_within_50_ms_of_a_stall(stalled: FilTrace) -> None:
+    v = judge(stalled, STALL.params(), periods=STALL.periods)
+    assert stalled.completed and v.watchdog_ok and v.gaps_checked == 1
+    assert np.all(stalled.duty[849:1000] == 0) and np.any(stalled.duty[848] != 0)
+    assert int(stalled.wd_trips[-1]) == 1
+    assert np.any(stalled.duty[1000:] != 0)  # and the loop resumes after it
+
+
+def test_ablation_a_loop_without_watchdog_fails_the_stall_verdict() -> None:
+    trace = run(STALL, watchdog=False)
+    v = judge(trace, STALL.params(), periods=STALL.periods)
+    assert trace.completed and not v.watchdog_ok and not v.passed
+    assert any("gap at periods 800..999" in n for n in v.notes)
+
+
+def test_drops_and_corruption_are_survived_and_counted() -> None:
+    cfg = FilConfig(duration=1.5, faults=FaultPlan(drop=0.01, corrupt=0.02, seed=4))
+    trace = run(cfg)
+    v = judge(trace, cfg.params(), periods=cfg.periods)
+    assert v.passed and v.funnel_held
+    corrupted = int(np.sum(trace.fate == int(Fate.CORRUPTED)))
+    assert corrupted > 10 and int(trace.frame_errors[-1]) >= corrupted
+    assert int(np.sum(trace.fate == int(Fate.DROPPED))) > 3
+
+
+def test_the_wire_check_catches_an_out_of_range_duty_and_a_nan(stalled: FilTrace) -> None:
+    p = STALL.params()
+    assert judge(stalled, p, periods=STALL.periods).wire_ok
+    duty = stalled.duty.copy()
+    duty[500, 1] = -32768
+    assert not judge(replace(stalled, duty=duty), p, periods=STALL.periods).wire_ok
+    ratio = stalled.xi_ratio.copy()
+    ratio[400] = np.nan
+    assert not judge(replace(stalled, xi_ratio=ratio), p, periods=STALL.periods).wire_ok
+
+
+def test_the_funnel_verdict_reads_the_true_pose(stalled: FilTrace) -> None:
+    p = STALL.params()
+    assert judge(stalled, p, periods=STALL.periods).max_ratio < 1.0
+    xi = stalled.xi.copy()
+    xi[1200, 0] += 0.5  # 0.5 m off at t = 1.2 s, beyond any rho
+    v = judge(replace(stalled, xi=xi), p, periods=STALL.periods)
+    assert not v.funnel_held and v.max_ratio > 1.0
+
+
+def test_the_replay_verdict_follows_the_tool_s_exit_status(tmp_path: Path, stalled: FilTrace) -> None:
+    wire = tmp_path / "wire.bin"
+    wire.write_bytes(b"")
+    ok = run_replay([sys.executable, "-c", "print('3 frames identical')"], wire)
+    bad = run_replay([sys.executable, "-c", "print('frame 2 differs'); raise SystemExit(1)"], wire)
+    assert ok == (True, "3 frames identical") and bad == (False, "frame 2 differs")
+    p = STALL.params()
+    assert judge(stalled, p, periods=STALL.periods, replay=ok).passed
+    assert not judge(stalled, p, periods=STALL.periods, replay=bad).passed
+
+
+def test_omrctl_fil_records_like_simulate(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    argv = ["--target", "loopback", "--duration", "0.6", "--stall", "0.3:0.1", "--out", str(out), "--no-progress"]
+    assert main(argv) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"metrics.json", "result.npz", "errors.png", "control.png", "trajectory.png", "link.png"} <= names
+    assert {"run.gif", "wire.bin"} <= names
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["verdict"]["passed"] and doc["verdict"]["watchdog_gaps_checked"] == 1
+    assert doc["sensor_frames"]["stalled"] == 100 and doc["periods"] == 601
+    assert doc["stalls"][0]["zero_after_last_valid_ms"] == 50.0
