@@ -73,7 +73,7 @@ FRAMES = [
     TickFrame(3),
     CommandFrame(4, 1),
     ActuatorFrame(9, 7, (32767, -32767, 0), 1 << Status.HOLD, 0.5, 3, 1),
-    HelloFrame(0, 1, 1, 0),
+    HelloFrame(0, 1, 1, 0, 2),
 ]
 
 
@@ -85,8 +85,8 @@ def test_every_kind_round_trips(frame: object) -> None:
 
 
 def test_the_layout_is_the_spec_s() -> None:
-    """Header kind u8, seq u16; body sizes 65 / 0 / 1 / 18 / 3; CRC u32 LE of header|body."""
-    sizes = {Kind.SENSOR: 65, Kind.TICK: 0, Kind.COMMAND: 1, Kind.ACTUATOR: 18, Kind.HELLO: 3}
+    """Header kind u8, seq u16; body sizes 65 / 0 / 1 / 18 / 4; CRC u32 LE of header|body."""
+    sizes = {Kind.SENSOR: 65, Kind.TICK: 0, Kind.COMMAND: 1, Kind.ACTUATOR: 18, Kind.HELLO: 4}
     for frame in FRAMES:
         payload = cobs_decode(encode(frame)[:-1])  # type: ignore[arg-type]
         kind, seq = struct.unpack_from("<BH", payload)

@@ -65,6 +65,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=1000.0, help="control rate in Hz (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of the faults")
     p.add_argument("--no-fixes", action="store_true", help="no pose fixes (encoders and gyro only)")
+    p.add_argument(
+        "--no-watchdog", action="store_true", help="ablation: the firmware's watchdog off (stand-in and loopback only)"
+    )
     p.add_argument("--drop", type=float, default=0.0, help="share of SENSOR frames dropped (0.01 = 1 %%)")
     p.add_argument("--corrupt", type=float, default=0.0, help="share of SENSOR frames with one corrupted byte")
     p.add_argument("--stall", type=_stall, action="append", default=[], metavar="START[:LEN]", help="link stall")
@@ -84,13 +87,18 @@ def open_link(args: argparse.Namespace, config: FilConfig) -> Link:
         from .driver import robot_model
         from .loopback import LoopbackDevice, LoopbackLink
 
-        est = _omrctl.EstimatorParams(pose_0=list(config.xi0), counts_per_rev=config.counts_per_rev)
-        return LoopbackLink(LoopbackDevice(config.params(), est, robot_model(), rate_hz=config.rate_hz))
+        est = _omrctl.EstimatorParams(counts_per_rev=config.counts_per_rev)
+        dev = LoopbackDevice(
+            config.params(), est, robot_model(), rate_hz=config.rate_hz, watchdog=not args.no_watchdog, case=config.case
+        )
+        return LoopbackLink(dev)
     if args.target == "device":
         if not args.device_bin:
             raise LinkError("--target device needs --device-bin (or OMRCTL_FIL_DEVICE)")
-        port = free_port()
-        return start_device([args.device_bin, "--listen", f"127.0.0.1:{port}"], port, name="stand-in")
+        port, monitor = free_port(), free_port()
+        argv = [args.device_bin, "--listen", f"127.0.0.1:{port}", "--monitor", f"127.0.0.1:{monitor}"]
+        argv += ["--case", str(config.case)] + (["--no-watchdog"] if args.no_watchdog else [])
+        return start_device(argv, port, monitor_port=monitor, name="stand-in")
     if not args.qemu:
         raise LinkError("--target qemu needs --qemu (or OMRCTL_FIL_QEMU)")
     uart, monitor = free_port(), free_port()
@@ -135,7 +143,10 @@ def run_command(args: argparse.Namespace) -> int:
     finally:
         wire.close()
         link.close()
-    replay = run_replay(shlex.split(args.replay_tool), out / "wire.bin") if args.replay_tool else None
+    replay = None
+    if args.replay_tool:
+        tool = shlex.split(args.replay_tool) + (["--no-watchdog"] if args.no_watchdog else [])
+        replay = run_replay(tool, out / "wire.bin")
     verdict = judge(trace, config.params(), periods=config.periods, replay=replay)
     label = f"recommended preset, Case {config.case}, {config.rate_hz:g} Hz, firmware in the loop ({trace.link})"
     if config.faults.any:

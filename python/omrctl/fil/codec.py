@@ -80,7 +80,7 @@ _HEADER = struct.Struct("<BH")
 _CRC = struct.Struct("<I")
 _SENSOR = struct.Struct("<3if B3f 3f3f3f")
 _ACTUATOR = struct.Struct("<H3hHfHH")
-_HELLO = struct.Struct("<BBB")
+_HELLO = struct.Struct("<BBBB")
 _COMMAND = struct.Struct("<B")
 
 
@@ -219,21 +219,22 @@ class ActuatorFrame:
 @dataclass(frozen=True)
 class HelloFrame:
     """0x82 HELLO, once after every boot: ``boot`` 0 cold / 1 warm, ``version`` 1,
-    ``impl`` 0 Rust / 1 C."""
+    ``impl`` 0 Rust / 1 C, ``case`` the paper case whose recommended preset it runs."""
 
     seq: int
     boot: int
     version: int
     impl: int
+    case: int
     kind = Kind.HELLO
 
     def body(self) -> bytes:
-        return _HELLO.pack(self.boot, self.version, self.impl)
+        return _HELLO.pack(self.boot, self.version, self.impl, self.case)
 
     @classmethod
     def parse(cls, seq: int, body: bytes) -> HelloFrame:
         v = _HELLO.unpack(body)
-        return cls(seq, v[0], v[1], v[2])
+        return cls(seq, v[0], v[1], v[2], v[3])
 
 
 Frame = SensorFrame | TickFrame | CommandFrame | ActuatorFrame | HelloFrame
@@ -251,23 +252,17 @@ def cobs_encode(data: bytes) -> bytes:
     """Consistent overhead byte stuffing (Cheshire and Baker's canonical form): ``data``
     without any 0x00 (the delimiter is not included)."""
     out = bytearray()
-    block = bytearray()
-    last = len(data) - 1
-    for i, b in enumerate(data):
-        if b == 0:
-            out.append(len(block) + 1)
-            out += block
-            block.clear()
-            continue
-        block.append(b)
-        if len(block) == 0xFE:
+    segments = data.split(b"\x00")
+    last = len(segments) - 1
+    for i, seg in enumerate(segments):
+        while len(seg) >= 0xFE:
             out.append(0xFF)
-            out += block
-            block.clear()
-            if i == last:  # a full block at the end: no empty block follows
+            out += seg[:0xFE]
+            seg = seg[0xFE:]
+            if not seg and i == last:  # a full block at the end: no empty block follows
                 return bytes(out)
-    out.append(len(block) + 1)
-    out += block
+        out.append(len(seg) + 1)
+        out += seg
     return bytes(out)
 
 

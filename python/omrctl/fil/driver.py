@@ -224,6 +224,8 @@ def run_lockstep(
         error = f"no HELLO frame from the firmware within {config.timeout:g} s of the start"
     else:
         trace_hellos.append((0, hello))
+        if hello.case != config.case or hello.version != 1:
+            error = f"the firmware runs Case {hello.case} (link version {hello.version}); the run is Case {config.case}"
     k = 0
     while error is None and k < n:
         seq = k & 0xFFFF

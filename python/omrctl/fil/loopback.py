@@ -73,6 +73,7 @@ class LoopbackDevice:
         watchdog: with False the outputs stay at the last duty when frames stop (ablation).
         mute_after: stop answering after this many TICKs (ablation: a dead firmware).
         timing: the watchdog's hold and ramp.
+        case: the paper case it says in its HELLO.
     """
 
     def __init__(
@@ -85,8 +86,10 @@ class LoopbackDevice:
         watchdog: bool = True,
         mute_after: int | None = None,
         timing: WatchdogTiming = WatchdogTiming(),
+        case: int = 1,
     ) -> None:
         self._args = (params, estimator, model)
+        self.case = case
         self.u_max = float(params.u_max)
         self.dt = 1.0 / rate_hz
         self.watchdog = watchdog
@@ -110,7 +113,7 @@ class LoopbackDevice:
             self._loop = _Loop(*self._args)
         self.kept = True
         self._seq = 0
-        self._out = bytearray(self._frame_bytes(HelloFrame(0, int(self.warm), 1, 0)))
+        self._out = bytearray(self._frame_bytes(HelloFrame(0, int(self.warm), 1, 0, self.case)))
 
     def _frame_bytes(self, frame: ActuatorFrame | HelloFrame) -> bytes:
         self._seq = (self._seq + 1) & 0xFFFF

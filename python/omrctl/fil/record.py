@@ -27,6 +27,8 @@ from .verdict import Verdict, gaps, true_ratio
 
 __all__ = ["report", "run_replay", "to_result", "write_outputs"]
 
+_IMPLS = {0: "Rust", 1: "C"}
+
 
 def run_replay(tool: Sequence[str], wire: Path, timeout: float = 600.0) -> tuple[bool, str]:
     """Runs the replay tool on ``wire``; (identical, its one line of output)."""
@@ -140,7 +142,11 @@ def report(trace: FilTrace, config: FilConfig, verdict: Verdict, result: SimResu
             "firmware_frame_errors": int(trace.frame_errors[-1]) if trace.t.size else 0,
             "firmware_watchdog_trips": int(trace.wd_trips[-1]) if trace.t.size else 0,
             "host_frame_errors": trace.host_frame_errors,
-            "hellos": [{"period": k, "boot": h.boot, "version": h.version, "impl": h.impl} for k, h in trace.hellos],
+            "firmware_impl": _IMPLS.get(trace.hellos[0][1].impl, "?") if trace.hellos else None,
+            "hellos": [
+                {"period": k, "boot": h.boot, "version": h.version, "impl": h.impl, "case": h.case}
+                for k, h in trace.hellos
+            ],
             "resets": [{"period": k, "kind": kind} for k, kind in trace.resets],
             "stalls": _stall_figures(trace, config.params(), config.rate_hz),
             "hold_share": float(np.mean(trace.status >> int(Status.HOLD) & 1)) if trace.t.size else 0.0,
