@@ -117,6 +117,27 @@ def _stall_figures(trace: FilTrace, params: _omrctl.Params, rate_hz: float) -> l
     return out
 
 
+def _reset_figures(trace: FilTrace, params: _omrctl.Params, rate_hz: float) -> list[dict[str, Any]]:
+    """For every reset: the boot the firmware reported and the true funnel ratio in the
+    2 s after it and over the rest of the run."""
+    ratio = true_ratio(trace, params).max(axis=1)
+    boots = dict(trace.hellos)
+    out = []
+    for k, kind in trace.resets:
+        after = ratio[k : k + round(2.0 * rate_hz)]
+        hello = boots.get(k)
+        out.append(
+            {
+                "at_s": k / rate_hz,
+                "kind": kind,
+                "boot": None if hello is None else ("warm" if hello.boot == 1 else "cold"),
+                "max_true_ratio_2s_after": float(np.max(after)) if after.size else None,
+                "max_true_ratio_to_end": float(np.max(ratio[k:])) if k < ratio.size else None,
+            }
+        )
+    return out
+
+
 def report(trace: FilTrace, config: FilConfig, verdict: Verdict, result: SimResult) -> dict[str, Any]:
     """The content of ``metrics.json``."""
     m = result.metrics.to_dict()
@@ -147,7 +168,7 @@ def report(trace: FilTrace, config: FilConfig, verdict: Verdict, result: SimResu
                 {"period": k, "boot": h.boot, "version": h.version, "impl": h.impl, "case": h.case}
                 for k, h in trace.hellos
             ],
-            "resets": [{"period": k, "kind": kind} for k, kind in trace.resets],
+            "resets": _reset_figures(trace, config.params(), config.rate_hz),
             "stalls": _stall_figures(trace, config.params(), config.rate_hz),
             "hold_share": float(np.mean(trace.status >> int(Status.HOLD) & 1)) if trace.t.size else 0.0,
             "wall_time_s": trace.wall_time,

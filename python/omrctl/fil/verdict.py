@@ -136,8 +136,8 @@ def judge(
     long_gaps = [g for g in all_gaps if g.length >= limit]
     bad = [g for g in long_gaps if not g.watchdog_ok(limit)]
     for g in bad:
-        late = "never" if g.zero_at is None else f"{g.zero_at - g.first + 1} periods after"
-        notes.append(f"gap at periods {g.first}..{g.last}: outputs zero {late} the last valid frame")
+        when = "never all zero" if g.zero_at is None else f"zero only {g.zero_at - g.first + 1} periods after"
+        notes.append(f"gap at periods {g.first}..{g.last}: outputs {when} the last valid frame (limit {limit})")
     in_range = bool(np.all(np.abs(trace.duty) <= DUTY_FULL))
     ratio_ok = bool(np.all(np.isfinite(trace.xi_ratio)) and np.all(trace.xi_ratio >= 0.0))
     if not in_range:
