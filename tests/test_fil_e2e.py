@@ -22,6 +22,8 @@ import omrctl.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headless ma
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
 from omrctl.fil.cli import main
+from omrctl.fil.codec import ActuatorFrame, FrameReader, encode
+from omrctl.fil.wire import Record, read_wire
 
 ROOT = Path(__file__).resolve().parents[1]
 HOST_BIN = ROOT / "firmware" / "target" / "host"
@@ -72,6 +74,13 @@ def test_the_standin_holds_the_funnel_and_replays_bit_identically(
     assert isinstance(v, dict)
     assert status == 0 and v["passed"] and v["funnel_held"] and v["replay_identical"] is True
     assert doc["periods"] == 3001 and doc["hellos"] == [{"period": 0, "boot": 0, "version": 1, "impl": 0, "case": case}]
+    # the firmware's own bytes as golden vectors: the host's codec re-encodes every frame
+    # it wrote to the same bytes, and it echoed every SENSOR frame the host wrote
+    back = b"".join(d for kind, d in read_wire(tmp_path / "wire.bin") if kind is Record.FROM_FIRMWARE)
+    frames = FrameReader().feed(back)
+    assert len(frames) == 3002 and all(encode(f) == raw for f, raw in frames)
+    echoes = [f.seq_echo for f, _ in frames if isinstance(f, ActuatorFrame)]
+    assert echoes == list(range(3001))
 
 
 def test_the_standin_survives_every_fault_with_its_watchdog(

@@ -20,6 +20,7 @@ import numpy.typing as npt
 from .. import _omrctl
 from ..progress import Progress
 from ..references import Circle, Reference
+from ..reproduce import PAPER_XI0
 from ..sensors import EncoderCounts, PoseFixes, RateGyro
 from .codec import ActuatorFrame, CommandFrame, FrameReader, HelloFrame, SensorFrame, TickFrame, encode
 from .faults import Fate, FaultPlan, Injector
@@ -27,9 +28,6 @@ from .link import Link
 from .wire import Record, WireLog
 
 __all__ = ["FilConfig", "FilTrace", "robot_model", "run_lockstep"]
-
-PAPER_XI0 = (0.1, 0.1, 0.1)
-"""The paper's start pose (Section 4), as ``omrctl simulate`` uses it."""
 
 
 def robot_model() -> _omrctl.RobotModel:
