@@ -148,9 +148,9 @@ def run_command(args: argparse.Namespace) -> int:
         tool = shlex.split(args.replay_tool) + (["--no-watchdog"] if args.no_watchdog else [])
         replay = run_replay(tool, out / "wire.bin")
     verdict = judge(trace, config.params(), periods=config.periods, replay=replay)
-    label = f"recommended preset, Case {config.case}, {config.rate_hz:g} Hz, firmware in the loop ({trace.link})"
+    label = f"Case {config.case}, recommended preset, {config.rate_hz:g} Hz, firmware in the loop ({trace.link})"
     if config.faults.any:
-        label += f", {config.faults.describe()}"
+        label += f"\n{config.faults.describe()}"  # a second line in the figures' titles
     if args.no_figures:
         import json
 
@@ -164,7 +164,7 @@ def run_command(args: argparse.Namespace) -> int:
         paths = write_outputs(
             trace, config, verdict, out, label=label, animation=not args.no_animation, dpi=args.dpi, progress=progress
         )
-    _print(verdict, trace, label)
+    _print(verdict, trace, label.replace("\n", ", "))
     print("wrote " + ", ".join(str(p) for p in [*paths, out / "wire.bin"]))
     return 0 if verdict.passed else 1
 

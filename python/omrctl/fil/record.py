@@ -189,7 +189,10 @@ def _link_figure(trace: FilTrace, path: Path, title: str, dpi: int) -> Path:
 
     fig = new_figure(7.0, 5.0, what="omrctl fil")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    ax1.plot(trace.t, trace.xi_ratio, lw=0.8, label=r"firmware $\max_i |\xi_i| / \rho_i$")
+    # the firmware reports 0 in periods it did not step: leave those out
+    idle = (1 << Status.HOLD) | (1 << Status.STALE) | (1 << Status.EST_REJECT) | (1 << Status.CTL_REJECT)
+    ratio = np.where(trace.status & idle, np.nan, trace.xi_ratio)
+    ax1.plot(trace.t, ratio, lw=0.8, label=r"firmware $\max_i |e_i| / \rho_i$ (on its estimate)")
     ax1.axhline(1.0, color="k", ls="--", lw=1.0)
     ax1.set_ylabel("ratio")
     ax1.grid(True, alpha=0.3)
@@ -201,7 +204,7 @@ def _link_figure(trace: FilTrace, path: Path, title: str, dpi: int) -> Path:
     ax2.fill_between(trace.t, 5, 5 + 0.8 * lost, step="post", lw=0, color="k", label="frame lost (host)")
     ax2.set_yticks([i + 0.4 for i in range(6)], ["HOLD", "RAMP", "STALE", "WARM", "TRACTION", "lost"])
     ax2.set_xlabel("time $t$ [s]")
-    fig.suptitle(title)
+    fig.suptitle(title, fontsize=9)
     return save_figure(fig, path, dpi)
 
 
