@@ -83,6 +83,11 @@ def test_drops_do_not_shift_the_corruption_stream() -> None:
             assert (g1, f1) == (g2, f2)
 
 
+def test_a_reset_before_the_first_period_is_refused() -> None:
+    with pytest.raises(ValueError, match="resets: the first reset"):
+        Injector(FaultPlan(resets=((1e-4, "cold"),)), RATE)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [

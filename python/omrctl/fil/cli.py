@@ -14,7 +14,7 @@ from typing import Any
 
 from .driver import FilConfig, run_lockstep
 from .faults import FaultPlan, ResetKind
-from .link import Link, LinkError, free_port, start_device
+from .link import Link, LinkError, free_port, qemu_argv, start_device
 from .wire import WireLog
 
 __all__ = ["add_arguments", "main", "run_command"]
@@ -52,10 +52,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--device-bin", default=os.environ.get("OMRCTL_FIL_DEVICE"), help="stand-in binary")
     p.add_argument(
+        "--firmware",
+        default=os.environ.get("OMRCTL_FIL_FIRMWARE"),
+        metavar="ELF",
+        help="the lockstep firmware for --target qemu (or OMRCTL_FIL_FIRMWARE)",
+    )
+    p.add_argument(
         "--qemu",
         default=os.environ.get("OMRCTL_FIL_QEMU"),
         metavar="CMD",
-        help="QEMU command line with {uart} and {monitor} for the two TCP ports (docs/firmware.md)",
+        help="instead of --firmware: a whole QEMU command line, {uart} and {monitor} standing for the ports",
     )
     p.add_argument(
         "--replay-tool", default=os.environ.get("OMRCTL_FIL_REPLAY"), help="the replay tool, run on wire.bin"
@@ -99,10 +105,13 @@ def open_link(args: argparse.Namespace, config: FilConfig) -> Link:
         argv = [args.device_bin, "--listen", f"127.0.0.1:{port}", "--monitor", f"127.0.0.1:{monitor}"]
         argv += ["--case", str(config.case)] + (["--no-watchdog"] if args.no_watchdog else [])
         return start_device(argv, port, monitor_port=monitor, name="stand-in")
-    if not args.qemu:
-        raise LinkError("--target qemu needs --qemu (or OMRCTL_FIL_QEMU)")
     uart, monitor = free_port(), free_port()
-    argv = [a.format(uart=uart, monitor=monitor) for a in shlex.split(args.qemu)]
+    if args.qemu:
+        argv = [a.format(uart=uart, monitor=monitor) for a in shlex.split(args.qemu)]
+    elif args.firmware:
+        argv = qemu_argv(args.firmware, config.case, uart, monitor)
+    else:
+        raise LinkError("--target qemu needs --firmware ELF (or OMRCTL_FIL_FIRMWARE) or --qemu CMD")
     return start_device(argv, uart, monitor_port=monitor, name="qemu")
 
 

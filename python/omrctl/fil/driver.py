@@ -229,13 +229,17 @@ def run_lockstep(
         seq = k & 0xFFFF
         kind = inj.reset_at(k)
         if kind is not None:
-            error = _reset(link, rx, wire, seq, kind, config.timeout, k, trace_hellos)
+            error = _reset(link, rx, wire, kind, config.timeout, k, trace_hellos)
             resets.append((k, kind))
             if error is not None:
                 break
         frame = sensors.frame(seq, float(a["t"][k]), plant, reference)
         raw, fate = inj.apply(k, encode(frame))
         data = raw + b"\x00" + encode(TickFrame(seq))
+        if inj.reset_at(k + 1) == "cold":
+            # the COMMAND that forgets the snapshot goes before this period's TICK, so
+            # the ACTUATOR answering the TICK shows the firmware has taken it in
+            data = encode(CommandFrame(seq)) + data
         link.write(data)
         if wire is not None:
             wire.write(Record.TO_FIRMWARE, data)
@@ -280,19 +284,14 @@ def _reset(
     link: Link,
     rx: _Receiver,
     wire: WireLog | None,
-    seq: int,
     kind: str,
     timeout: float,
     k: int,
     hellos: list[tuple[int, HelloFrame]],
 ) -> str | None:
-    """A reset before period k (a cold one after the COMMAND that forgets the snapshot);
-    returns an error text if the firmware does not say HELLO again."""
-    if kind == "cold":
-        cmd = encode(CommandFrame(seq))
-        link.write(cmd)
-        if wire is not None:
-            wire.write(Record.TO_FIRMWARE, cmd)
+    """A reset before period k, after the ACTUATOR answering the last TICK and before
+    anything else is written (a cold one follows the COMMAND written with the previous
+    period); returns an error text if the firmware does not say HELLO again."""
     if wire is not None:
         wire.reset()
     link.reset()

@@ -38,7 +38,8 @@ class FaultPlan:
             XORed with a random nonzero byte.
         stalls: (start [s], length [s]) windows in which no SENSOR frame is written.
         resets: (time [s], "warm" | "cold") resets of the firmware before that period;
-            a cold one is preceded by the COMMAND that forgets the snapshot.
+            for a cold one the previous period's bytes begin with the COMMAND that
+            forgets the snapshot.
         seed: seed of the injector's own random stream.
     """
 
@@ -86,6 +87,8 @@ class Injector:
         self._rng = np.random.default_rng(plan.seed)
         self._stalls = [(round(s * rate_hz), round((s + n) * rate_hz)) for s, n in plan.stalls]
         self._resets = {round(at * rate_hz): kind for at, kind in plan.resets}
+        if 0 in self._resets:
+            raise ValueError(f"resets: the first reset must come at least one period ({self.dt:g} s) after the start")
 
     def reset_at(self, k: int) -> ResetKind | None:
         """The reset planned before period k, if any."""

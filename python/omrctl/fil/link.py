@@ -15,7 +15,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
-__all__ = ["Device", "Link", "LinkError", "TcpLink", "free_port", "start_device"]
+__all__ = ["Device", "Link", "LinkError", "TcpLink", "free_port", "qemu_argv", "start_device"]
+
+QEMU_MACHINE = "netduinoplus2"
+"""The board: STM32F405, the Cortex-M4F at 168 MHz (docs/firmware.md says why)."""
 
 
 class LinkError(RuntimeError):
@@ -158,6 +161,29 @@ class TcpLink:
 
     def close(self) -> None:
         self.device.close()
+
+
+def qemu_argv(elf: str, case: int, uart_port: int, monitor_port: int, qemu: str = "qemu-system-arm") -> list[str]:
+    """The QEMU command line of the lockstep firmware ``elf``: USART1 on ``uart_port``
+    (QEMU waits for the host, no Nagle), the monitor on ``monitor_port``, the case
+    through semihosting."""
+    return [
+        qemu,
+        "-M",
+        QEMU_MACHINE,
+        "-display",
+        "none",
+        "-serial",
+        f"tcp:127.0.0.1:{uart_port},server=on,wait=on,nodelay=on",
+        "-monitor",
+        f"tcp:127.0.0.1:{monitor_port},server=on,wait=off",
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-kernel",
+        elf,
+        "-append",
+        f"case={case}",
+    ]
 
 
 def start_device(
