@@ -103,10 +103,12 @@ def test_a_reset_mid_run_is_logged_and_answered_by_a_hello(tmp_path: Path, kind:
     records = read_wire(tmp_path / "wire.bin")
     at = [i for i, (r, _) in enumerate(records) if r is Record.RESET]
     assert len(at) == 1 and records[at[0]][1] == b"\x00"
-    # the period before the reset: its bytes, then the ACTUATOR answering its TICK
+    # the reset comes after the ACTUATOR answering the last TICK; a cold one after a
+    # COMMAND + TICK without SENSOR, whose answer (a period without step) is not applied
     assert [r for r, _ in records[at[0] - 2 : at[0]]] == [Record.TO_FIRMWARE, Record.FROM_FIRMWARE]
-    commanded = records[at[0] - 2][1].startswith(encode(CommandFrame(499, 1)))
-    assert commanded == (kind == "cold")
-    assert sum(encode(CommandFrame(499, 1)) in d for r, d in records if r is Record.TO_FIRMWARE) == commanded
+    command = encode(CommandFrame(500, 1)) + encode(TickFrame(500))
+    assert (records[at[0] - 2][1] == command) == (kind == "cold")
+    assert sum(d == command for r, d in records if r is Record.TO_FIRMWARE) == (kind == "cold")
+    assert len([r for r, _ in records if r is Record.TO_FIRMWARE]) == cfg.periods + (kind == "cold")
     warm = trace.status[500:] >> 5 & 1
     assert bool(warm.all()) == (kind == "warm") and not (trace.status[:500] >> 5 & 1).any()

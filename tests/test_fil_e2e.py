@@ -1,12 +1,12 @@
 """Firmware in the loop end to end: short runs (a few seconds of robot time) of the real
-firmware loop -- the x86 stand-in ``omrctl-fil-device`` and, where QEMU is installed, the
-Cortex-M4F firmware on ``qemu-system-arm`` -- closed through MuJoCo, with the replay tool
+firmware loop -- the x86 stand-in ``omrctl-fil-device`` and the Cortex-M4F firmware on
+``qemu-system-arm -M netduinoplus2`` -- closed through MuJoCo, with the replay tool
 checking bit identity.
 
-The binaries are found through OMRCTL_FIL_DEVICE, OMRCTL_FIL_REPLAY and OMRCTL_FIL_QEMU
-(a QEMU command line with ``{uart}`` and ``{monitor}``), else at the firmware build's
-paths.  Missing ones skip with the reason, except under OMRCTL_REQUIRE_SYSTEM_DEPS=1
-(scripts/test), where they fail."""
+The binaries are found through OMRCTL_FIL_DEVICE, OMRCTL_FIL_REPLAY and
+OMRCTL_FIL_FIRMWARE (the lockstep ELF), else at the firmware build's paths.  Missing
+ones skip with the reason, except under OMRCTL_REQUIRE_SYSTEM_DEPS=1 (scripts/test),
+where they fail."""
 
 from __future__ import annotations
 
@@ -106,6 +106,40 @@ def test_ablation_the_standin_without_watchdog_fails_the_stall_verdict(
     assert status == 1 and not v["watchdog_ok"] and v["firmware_alive"] and v["replay_identical"] is True
 
 
-def test_qemu_is_installed_for_the_firmware_runs() -> None:
-    """scripts/test runs the QEMU firmware in the loop; the emulator must be there."""
+FW_ELF = ROOT / "firmware" / "target" / "thumbv7em-none-eabihf" / "release" / "omrctl-fil-fw"
+
+
+@pytest.fixture(scope="module")
+def qemu() -> list[str]:
     _require(None if shutil.which("qemu-system-arm") else "qemu-system-arm is not installed")
+    elf = os.environ.get("OMRCTL_FIL_FIRMWARE") or str(FW_ELF)
+    _require(
+        None
+        if Path(elf).is_file()
+        else f"the lockstep firmware is not built at {elf} (cd firmware && cargo build --release -p omrctl-fil-fw "
+        "--target thumbv7em-none-eabihf -Zbuild-std=core; or set OMRCTL_FIL_FIRMWARE)"
+    )
+    return ["--target", "qemu", "--firmware", elf, "--timeout", "20"]
+
+
+def test_qemu_firmware_holds_the_funnel_and_replays_bit_identically(
+    tmp_path: Path, qemu: list[str], replay: list[str]
+) -> None:
+    """One second of robot time on the emulated Cortex-M4F (QEMU moves about one byte
+    per main-loop turn: some 15 ms of wall time per period)."""
+    status, doc = _run(tmp_path, qemu, replay, "--case", "1", "--duration", "1")
+    v = doc["verdict"]
+    assert isinstance(v, dict)
+    assert status == 0 and v["passed"] and v["replay_identical"] is True and doc["periods"] == 1001
+
+
+def test_qemu_firmware_survives_a_stall_and_warm_and_cold_resets(
+    tmp_path: Path, qemu: list[str], replay: list[str]
+) -> None:
+    faults = ["--corrupt", "0.02", "--stall", "0.3:0.1", "--reset", "0.6:warm", "--reset", "0.9:cold"]
+    _, doc = _run(tmp_path, qemu, replay, "--case", "2", "--duration", "1.2", *faults)
+    v = doc["verdict"]
+    assert isinstance(v, dict)
+    assert v["watchdog_ok"] and v["watchdog_gaps_checked"] == 1 and v["wire_ok"] and v["firmware_alive"]
+    assert v["replay_identical"] is True
+    assert [(h["boot"], h["case"]) for h in doc["hellos"]] == [(0, 2), (1, 2), (0, 2)]  # type: ignore[index, union-attr]

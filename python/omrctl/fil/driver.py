@@ -236,10 +236,6 @@ def run_lockstep(
         frame = sensors.frame(seq, float(a["t"][k]), plant, reference)
         raw, fate = inj.apply(k, encode(frame))
         data = raw + b"\x00" + encode(TickFrame(seq))
-        if inj.reset_at(k + 1) == "cold":
-            # the COMMAND that forgets the snapshot goes before this period's TICK, so
-            # the ACTUATOR answering the TICK shows the firmware has taken it in
-            data = encode(CommandFrame(seq)) + data
         link.write(data)
         if wire is not None:
             wire.write(Record.TO_FIRMWARE, data)
@@ -290,8 +286,21 @@ def _reset(
     hellos: list[tuple[int, HelloFrame]],
 ) -> str | None:
     """A reset before period k, after the ACTUATOR answering the last TICK and before
-    anything else is written (a cold one follows the COMMAND written with the previous
-    period); returns an error text if the firmware does not say HELLO again."""
+    anything else is written; returns an error text if the firmware does not say HELLO
+    again.
+
+    Before a cold one the host writes the COMMAND that forgets the snapshot and a TICK
+    without a SENSOR frame: a period in which the firmware does not step, so takes no
+    new snapshot, and whose ACTUATOR (read, logged, not applied to the robot) shows the
+    COMMAND was taken in before the reset."""
+    if kind == "cold":
+        seq = k & 0xFFFF
+        data = encode(CommandFrame(seq)) + encode(TickFrame(seq))
+        link.write(data)
+        if wire is not None:
+            wire.write(Record.TO_FIRMWARE, data)
+        if rx.next_actuator(timeout) is None:
+            return f"no ACTUATOR frame within {timeout:g} s after the COMMAND before the cold reset at period {k}"
     if wire is not None:
         wire.reset()
     link.reset()

@@ -38,8 +38,7 @@ class FaultPlan:
             XORed with a random nonzero byte.
         stalls: (start [s], length [s]) windows in which no SENSOR frame is written.
         resets: (time [s], "warm" | "cold") resets of the firmware before that period;
-            for a cold one the previous period's bytes begin with the COMMAND that
-            forgets the snapshot.
+            a cold one is preceded by the COMMAND that forgets the snapshot.
         seed: seed of the injector's own random stream.
     """
 
