@@ -128,3 +128,24 @@ def test_omrctl_fil_records_like_simulate(tmp_path: Path) -> None:
     assert doc["verdict"]["passed"] and doc["verdict"]["watchdog_gaps_checked"] == 1
     assert doc["sensor_frames"]["stalled"] == 100 and doc["periods"] == 601
     assert doc["stalls"][0]["zero_after_last_valid_ms"] == 50.0
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["--reset", "1.0:hot"], "--reset: the kind must be warm or cold"),
+        (["--stall", "soon"], "--stall: expected START[:LENGTH]"),
+        (["--target", "device", "--device-bin", ""], "--target device needs --device-bin"),
+        (["--target", "qemu", "--firmware", ""], "--target qemu needs --firmware"),
+        (["--target", "loopback", "--drop", "2"], "drop must lie in [0, 1]"),
+    ],
+)
+def test_bad_options_are_refused_with_a_clear_message(
+    argv: list[str], says: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    try:
+        status = main([*argv, "--out", str(tmp_path)])
+    except SystemExit as exc:  # argparse's own refusals
+        status = int(exc.code or 0)
+    assert status == 2
+    assert says in capsys.readouterr().err
