@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import struct
 import zlib
+from pathlib import Path
 
 import pytest
 from hypothesis import given
@@ -25,6 +26,7 @@ from omrctl.fil.codec import (
     decode,
     encode,
 )
+from omrctl.fil.wire import Record, read_wire
 
 # Cheshire and Baker's examples (as the COBS literature lists them), delimiter left off
 COBS_VECTORS = [
@@ -168,3 +170,32 @@ def test_actuator_volts_and_sanity() -> None:
     assert not ActuatorFrame(0, 0, (-32768, 0, 0), 0, 0.0, 0, 0).sane()
     assert not ActuatorFrame(0, 0, (0, 0, 0), 0, float("nan"), 0, 0).sane()
     assert ActuatorFrame(0, 0, (0, 0, 0), 1 << Status.STALE, 0.0, 0, 0).has(Status.STALE)
+
+
+GOLDEN = Path(__file__).parent / "data" / "fil_wire_standin.bin"
+"""A wire log of the firmware loop's stand-in (Case 2, 131 periods, 5 % of the SENSOR
+frames corrupted, a warm reset before period 120), kept as golden vectors of the
+firmware's own encoder."""
+
+
+def test_the_firmware_s_bytes_decode_and_re_encode_bit_for_bit() -> None:
+    records = read_wire(GOLDEN)
+    assert [r for r, _ in records].count(Record.RESET) == 1
+    back = b"".join(d for r, d in records if r is Record.FROM_FIRMWARE)
+    reader = FrameReader()
+    frames = reader.feed(back)
+    assert reader.errors == 0 and reader.pending == b""
+    assert b"".join(raw for _, raw in frames) == back
+    assert all(encode(f) == raw for f, raw in frames)
+    hellos = [(i, f.boot, f.version, f.case) for i, (f, _) in enumerate(frames) if isinstance(f, HelloFrame)]
+    assert hellos == [(0, 0, 1, 2), (121, 1, 1, 2)]
+    acts = [f for f, _ in frames if isinstance(f, ActuatorFrame)]
+    assert len(acts) == 131 and all(a.sane() for a in acts)
+    assert [a.has(Status.WARM) for a in acts] == [False] * 120 + [True] * 11
+    assert acts[120].has(Status.EST_REJECT)  # a warm boot re-anchors on its first frame
+    # the host's corrupted frames are the firmware's frame errors
+    sent = FrameReader()
+    mine = sent.feed(b"".join(d for r, d in records if r is Record.TO_FIRMWARE))
+    assert sent.errors == acts[119].frame_errors > 0
+    assert sum(isinstance(f, TickFrame) for f, _ in mine) == 131
+    assert sum(isinstance(f, SensorFrame) for f, _ in mine) == 131 - sent.errors
