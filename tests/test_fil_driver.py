@@ -112,3 +112,11 @@ def test_a_reset_mid_run_is_logged_and_answered_by_a_hello(tmp_path: Path, kind:
     assert len([r for r, _ in records if r is Record.TO_FIRMWARE]) == cfg.periods + (kind == "cold")
     warm = trace.status[500:] >> 5 & 1
     assert bool(warm.all()) == (kind == "warm") and not (trace.status[:500] >> 5 & 1).any()
+
+
+def test_a_firmware_running_another_case_is_refused() -> None:
+    cfg = FilConfig(case=1, duration=0.1)
+    trace = run(cfg, case=2)
+    assert not trace.completed and trace.t.size == 0
+    assert trace.error is not None and "runs Case 2" in trace.error
+    assert run(cfg, case=1).completed

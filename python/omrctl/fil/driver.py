@@ -163,7 +163,6 @@ class _Receiver:
 def _empty(n: int) -> dict[str, Any]:
     f3 = ("xi", "xi_dot", "xi_d", "xi_d_dot", "xi_d_ddot", "u")
     out: dict[str, Any] = {k: np.full((n, 3), np.nan) for k in f3}
-    out["t"] = np.arange(n) / 1.0
     out["duty"] = np.zeros((n, 3), dtype=np.int64)
     out["xi_ratio"] = np.full(n, np.nan)
     for k in ("status", "seq_echo", "frame_errors", "wd_trips", "fate"):
@@ -214,16 +213,9 @@ def run_lockstep(
     rx = _Receiver(link, wire)
     trace_hellos: list[tuple[int, HelloFrame]] = []
     resets: list[tuple[int, str]] = []
-    error: str | None = None
     bar = Progress(n, enabled=progress, label="fil")
     wall0 = time.perf_counter()
-    hello = rx.next_hello(config.timeout)
-    if hello is None:
-        error = f"no HELLO frame from the firmware within {config.timeout:g} s of the start"
-    else:
-        trace_hellos.append((0, hello))
-        if hello.case != config.case or hello.version != 1:
-            error = f"the firmware runs Case {hello.case} (link version {hello.version}); the run is Case {config.case}"
+    error = _first_hello(rx, config, trace_hellos)
     k = 0
     while error is None and k < n:
         seq = k & 0xFFFF
@@ -233,6 +225,9 @@ def run_lockstep(
             resets.append((k, kind))
             if error is not None:
                 break
+        if not (np.isfinite(plant.xi).all() and np.isfinite(plant.xi_dot).all()):
+            error = f"MuJoCo's state is not finite at period {k} (t = {k * dt:g} s)"
+            break
         frame = sensors.frame(seq, float(a["t"][k]), plant, reference)
         raw, fate = inj.apply(k, encode(frame))
         data = raw + b"\x00" + encode(TickFrame(seq))
@@ -264,6 +259,18 @@ def run_lockstep(
         host_frame_errors=rx.reader.errors,
         link=link.name,
     )
+
+
+def _first_hello(rx: _Receiver, config: FilConfig, hellos: list[tuple[int, HelloFrame]]) -> str | None:
+    """Waits for the HELLO of the first boot; an error text if none comes or it is not
+    this run's case or link version."""
+    hello = rx.next_hello(config.timeout)
+    if hello is None:
+        return f"no HELLO frame from the firmware within {config.timeout:g} s of the start"
+    hellos.append((0, hello))
+    if hello.case != config.case or hello.version != 1:
+        return f"the firmware runs Case {hello.case} (link version {hello.version}); the run is Case {config.case}"
+    return None
 
 
 def _store(a: dict[str, Any], k: int, act: ActuatorFrame, u_max: float) -> None:
