@@ -138,6 +138,7 @@ def test_omrctl_fil_records_like_simulate(tmp_path: Path) -> None:
         (["--target", "device", "--device-bin", ""], "--target device needs --device-bin"),
         (["--target", "qemu", "--firmware", ""], "--target qemu needs --firmware"),
         (["--target", "loopback", "--drop", "2"], "drop must lie in [0, 1]"),
+        (["--target", "loopback", "--duration", "-1"], "duration must be positive"),
     ],
 )
 def test_bad_options_are_refused_with_a_clear_message(

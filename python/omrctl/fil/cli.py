@@ -198,6 +198,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="omrctl fil", description=__doc__)
     add_arguments(p)
     args = p.parse_args(list(argv) if argv is not None else None)
-    if not (0.0 < args.duration < float("inf")) or not (0.0 < args.rate < float("inf")):
-        p.error("--duration and --rate must be > 0 and finite")
     return run_command(args)
