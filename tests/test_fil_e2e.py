@@ -143,3 +143,15 @@ def test_qemu_firmware_survives_a_stall_and_warm_and_cold_resets(
     assert v["watchdog_ok"] and v["watchdog_gaps_checked"] == 1 and v["wire_ok"] and v["firmware_alive"]
     assert v["replay_identical"] is True
     assert [(h["boot"], h["case"]) for h in doc["hellos"]] == [(0, 2), (1, 2), (0, 2)]  # type: ignore[index, union-attr]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", [1, 2])
+def test_the_full_20_s_run_on_qemu(tmp_path: Path, qemu: list[str], replay: list[str], case: int) -> None:
+    """The issue's target run: 20 s at 1 kHz on the emulated board, the funnel held and
+    every frame bit-identical in the replay (some 2-10 minutes of wall time each)."""
+    status, doc = _run(tmp_path, qemu, replay, "--case", str(case), "--duration", "20")
+    v = doc["verdict"]
+    assert isinstance(v, dict)
+    assert status == 0 and v["passed"] and v["funnel_held"] and v["replay_identical"] is True
+    assert doc["periods"] == 20_001
