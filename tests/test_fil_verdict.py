@@ -117,7 +117,8 @@ def test_the_replay_verdict_follows_the_tool_s_exit_status(tmp_path: Path, stall
     assert not judge(stalled, p, periods=STALL.periods, replay=bad).passed
 
 
-def test_omrctl_fil_records_like_simulate(tmp_path: Path) -> None:
+def test_omrctl_fil_records_like_simulate(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("OMRCTL_FIL_REPLAY", raising=False)  # the loopback is not the firmware
     out = tmp_path / "run"
     argv = ["--target", "loopback", "--duration", "0.6", "--stall", "0.3:0.1", "--out", str(out), "--no-progress"]
     assert main(argv) == 0
