@@ -11,10 +11,10 @@ the machine's load hits every method alike, and the median over repeats reported
   the output ``u`` read as well;
 * ``ControllerBank.step`` at N = 1, 4, 16, 64, 256, 1024, 4096: one call steps N
   controllers; reported per controller (call time / N), in float64 and float32;
-* ``NumpyController.step`` (:mod:`omrctl.testing`): the same law in numpy on 3-vectors,
+* ``NumpyController.step`` (:mod:`omrctl.core.numpy_step`): the same law in numpy on 3-vectors,
   the baseline a Python user would otherwise write;
 * ``NumpyBank.step``: the numpy law vectorised over N controllers, per controller;
-* the closed loop (:mod:`omrctl.sim`): one 20 s paper-case run at 1 kHz with
+* the closed loop (:mod:`omrctl.loop`): one 20 s paper-case run at 1 kHz with
   ``omrctl.simulate`` (Python plant, every signal recorded), wall time, Case 1 and Case 2,
   and the plant alone (20 000 RK4 steps of the scalar plant).
 
@@ -39,9 +39,9 @@ from typing import Any
 import numpy as np
 
 import omrctl
-from omrctl._platform import machine_name
-from omrctl.plant import Plant
-from omrctl.testing import NumpyBank, NumpyController
+from omrctl.core.machine import machine_name
+from omrctl.world.plant import Plant
+from omrctl.core.numpy_step import NumpyBank, NumpyController
 
 ROOT = Path(__file__).resolve().parents[1]
 BANK_SIZES = (1, 4, 16, 64, 256, 1024, 4096)
@@ -197,7 +197,7 @@ def loop_walls(repeats: int) -> dict[str, list[float]]:
 
 
 def plot(results: dict[str, Any], path: Path) -> None:
-    from omrctl._plotting import new_figure, save_figure
+    from omrctl.view._plotting import new_figure, save_figure
 
     fig = new_figure(7.5, 4.8, what="the benchmark plot")
     ax = fig.subplots()

@@ -3,8 +3,8 @@
     python scripts/soak.py [--duration 3600] [--rate 1000] [--case 1]
                            [--plot docs/reliability/soak.png] [--log out/soak.npz]
 
-The Rust controller (omrctl.Controller) drives the Python plant (omrctl.plant.Plant,
-RK4 under a zero-order hold, Section 4's h) on the package's closed loop (omrctl.sim)
+The Rust controller (omrctl.Controller) drives the Python plant (omrctl.world.plant.Plant,
+RK4 under a zero-order hold, Section 4's h) on the package's closed loop (omrctl.loop)
 from the paper's start ξ(0) = [0.1, 0.1, 0.1] along ξ_d = 0.5 [cos 0.4t, sin 0.4t, 0].
 Once per simulated second it logs ‖ϑ̂_a‖_F and
 ‖ϑ̂_b‖_F (from a snapshot), max |e_i| and max |e_i|/ρ_i over that second, max |u_i|
@@ -42,11 +42,11 @@ from pathlib import Path
 import numpy as np
 
 import omrctl
-from omrctl._platform import machine_name
-from omrctl._plotting import new_figure, save_figure
-from omrctl.plant import Plant
-from omrctl.references import Circle
-from omrctl.sim import Block, Loop
+from omrctl.core.machine import machine_name
+from omrctl.view._plotting import new_figure, save_figure
+from omrctl.world.plant import Plant
+from omrctl.world.references import Circle
+from omrctl.loop import Block, Loop
 
 ROOT = Path(__file__).resolve().parents[1]
 SERIES = ("theta_a_norm", "theta_b_norm", "max_abs_e", "max_abs_u", "abs_det")
@@ -62,7 +62,7 @@ LABELS = {
 
 
 class PerSecond:
-    """An observer of the closed loop (omrctl.sim) that logs every block of one
+    """An observer of the closed loop (omrctl.loop) that logs every block of one
     simulated second: the estimates' norms (a snapshot at the block's end), max |e_i|,
     max |e_i|/ρ_i and max |u_i| over the block, det(Y_aᵀϑ̂_a) and ϱ at its end, and the
     steps that saturated or touched the funnel wall."""
@@ -117,7 +117,7 @@ def run(duration: float, rate_hz: float, case: int) -> dict[str, np.ndarray]:
     obs = PerSecond(n_sec, params.u_max)
     wall0 = time.perf_counter()
     # (steps - 1) / rate_hz: samples k = 0 .. steps - 1, one block of per_s per second
-    loop = omrctl.sim.run(omrctl.Controller(params), Plant(), Circle(), rate_hz=rate_hz,
+    loop = omrctl.loop.run(omrctl.Controller(params), Plant(), Circle(), rate_hz=rate_hz,
                           duration=(steps - 1) / rate_hz, xi0=(0.1, 0.1, 0.1), observers=[obs],
                           block_size=per_s)
     wall = time.perf_counter() - wall0

@@ -13,12 +13,12 @@ import pytest
 from PIL import Image
 
 import omrctl
-from omrctl.animate import animate, ffmpeg_available, frame_indices, robot_outline, write_video
-from omrctl.plant import PHI, PlantParams
-from omrctl.sim import SimResult
+from omrctl.view.animate import animate, ffmpeg_available, frame_indices, robot_outline, write_video
+from omrctl.world.plant import PHI, PlantParams
+from omrctl.loop import SimResult
 
 _GL_PROBE = (
-    "import omrctl.mujoco, mujoco; "
+    "import omrctl.world.mujoco, mujoco; "
     "mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 8, 8).close()"
 )
 
@@ -98,7 +98,7 @@ def test_bad_paths_and_settings_are_refused(run: SimResult, tmp_path: Path) -> N
 
 
 def test_mp4_without_ffmpeg_says_so(run: SimResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(omrctl.animate, "ffmpeg_available", lambda: False)
+    monkeypatch.setattr(omrctl.view.animate, "ffmpeg_available", lambda: False)
     with pytest.raises(RuntimeError, match="ffmpeg"):
         animate(run, tmp_path / "run.mp4")
     assert not (tmp_path / "run.mp4").exists()
@@ -112,8 +112,8 @@ def test_mp4_when_ffmpeg_is_there(run: SimResult, tmp_path: Path) -> None:
 
 @pytest.mark.usefixtures("offscreen_gl")
 def test_mujoco_clip_renders_the_recorded_poses(tmp_path: Path) -> None:
-    from omrctl.mujoco import MujocoPlant
-    from omrctl.mujoco.render import render_clip
+    from omrctl.world.mujoco import MujocoPlant
+    from omrctl.view.render import render_clip
 
     plant = MujocoPlant(record_every=0.1)
     omrctl.simulate(omrctl.Controller(omrctl.Params.paper(1)), plant=plant.single(),  # type: ignore[arg-type]
@@ -136,7 +136,7 @@ def test_mujoco_clip_renders_the_recorded_poses(tmp_path: Path) -> None:
 def _cli(argv: list[str]) -> int:
     import argparse
 
-    from omrctl.animate import add_arguments, run_command
+    from omrctl.app.animate_command import add_arguments, run_command
 
     parser = argparse.ArgumentParser()
     add_arguments(parser)

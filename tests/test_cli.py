@@ -1,5 +1,5 @@
 """The command line: ``omrctl params dump/check``, ``omrctl simulate`` and ``omrctl animate``,
-called through :func:`omrctl.cli.main`."""
+called through :func:`omrctl.app.cli.main`."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.cli import main
-from omrctl.params_io import load_params
-from omrctl.sim import SimResult
+from omrctl.app.cli import main
+from omrctl.core.params_io import load_params
+from omrctl.loop import SimResult
 
 HEADLINE = {
     "command", "preset", "case", "seed", "params_file", "overrides", "plant", "rate_hz", "duration_s", "completed",
@@ -151,7 +151,7 @@ def test_simulate_on_mujoco_with_the_animation(tmp_path: Path) -> None:
 
 def _no_mujoco() -> bool:
     try:
-        from omrctl.mujoco import require_mujoco
+        from omrctl.world.mujoco import require_mujoco
 
         require_mujoco()
     except ImportError:

@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from omrctl.estimation_study import run
+from omrctl.studies.estimation_study import run
 
 SECONDS = 10.0
 STALL = ("stall", 5.0, 6.0)

@@ -1,4 +1,4 @@
-"""The evaluation suite (omrctl.eval) and its baselines (omrctl.baselines).
+"""The evaluation suite (omrctl.studies.eval) and its baselines (omrctl.loop.baselines).
 
 ``omrctl evaluate --quick`` runs end to end here; the full run is marked ``slow`` and is
 excluded by default (``pytest -m slow`` runs it).
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.baselines import (
+from omrctl.loop.baselines import (
     PID,
     ComputedTorque,
     Funnel,
@@ -26,7 +26,7 @@ from omrctl.baselines import (
     PIDGains,
     limit_voltage,
 )
-from omrctl.eval import (
+from omrctl.studies.eval import (
     PRESETS,
     SCENARIOS,
     ControllerSpec,
@@ -39,10 +39,10 @@ from omrctl.eval import (
     results_dict,
     run_job,
 )
-from omrctl.eval.jobs import build_jobs
-from omrctl.metrics import MetricsAccumulator, compute_metrics
-from omrctl.plant import Plant, PlantParams
-from omrctl.sim import simulate
+from omrctl.studies.eval.jobs import build_jobs
+from omrctl.loop.metrics import MetricsAccumulator, compute_metrics
+from omrctl.world.plant import Plant, PlantParams
+from omrctl.loop import simulate
 
 
 def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
@@ -244,7 +244,7 @@ def test_a_dask_cluster_gives_the_local_numbers() -> None:
 
 def test_scheduler_option_without_dask_names_the_extra() -> None:
     code = ("import sys; sys.modules['dask'] = None; sys.modules['dask.distributed'] = None\n"
-            "from omrctl.cli import main; sys.exit(main(['evaluate', '--scheduler', 'tcp://127.0.0.1:1',"
+            "from omrctl.app.cli import main; sys.exit(main(['evaluate', '--scheduler', 'tcp://127.0.0.1:1',"
             " '--no-progress']))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
@@ -312,7 +312,7 @@ def test_mujoco_jobs_are_built_only_when_asked_and_skipped_with_a_note(
     assert [j for j in with_mj if j.group == "mujoco"]
     assert not [j for j in without if j.group == "mujoco"]
     assert len(with_mj) - len(without) == len(cfg.mujoco_scenarios) * len(cfg.mujoco_conditions)
-    import omrctl.eval.report as report
+    import omrctl.studies.eval.report as report
 
     monkeypatch.setattr(report, "mujoco_available", lambda: False)
     ev = evaluate(_tiny(), workers=1, progress=False)

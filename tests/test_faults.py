@@ -1,4 +1,4 @@
-"""Shortened versions of the fault study (omrctl.faults; the full runs and their traces
+"""Shortened versions of the fault study (omrctl.studies.faults; the full runs and their traces
 are in docs/RELIABILITY.md, "Faults")."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl import faults
+from omrctl.studies import faults
 
 U_MAX = 12.0
 
@@ -66,7 +66,7 @@ def test_the_recovery_guard_brings_a_push_out_of_the_funnel_back() -> None:
     assert s_off["tail_e"] > 10.0 * s["tail_e"]
 
 
-# The faults a robot meets in service (omrctl.faults.service_faults), shortened: the
+# The faults a robot meets in service (omrctl.studies.faults.service_faults), shortened: the
 # fault at T_F = 4 s (ρ ≈ 0.11 in the paper preset, 0.13 in the recommended one) and the
 # run 8 s long. The margins are stated with each test, against the values these runs gave
 # (docs/RELIABILITY.md, "Faults", has the 30 s runs).
@@ -169,9 +169,9 @@ def test_a_stalled_wheel_has_zero_speed_and_the_funnel_holds() -> None:
         if stall.active(t):
             speeds.append(loop.plant.wheel_speeds()[0])  # type: ignore[attr-defined]
 
-    from omrctl.plant import Plant
-    from omrctl.references import Circle
-    from omrctl.sim import run
+    from omrctl.world.plant import Plant
+    from omrctl.world.references import Circle
+    from omrctl.loop import run
 
     run(omrctl.Controller(omrctl.Params.paper(1)), Plant(), Circle(), rate_hz=1000, duration=0.05,
         xi0=faults.XI0, on_step=probe)  # fmt: skip

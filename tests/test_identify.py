@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.identify import COND_WARN, PlanSpec, fit, plan, simulate_profile, wheel_force_limit
-from omrctl.identify.study import differentiated_fit
-from omrctl.log import Log, LogError, Playback, RawTap, SensorSpec, log_of_run, read_log, read_profile
-from omrctl.plant import Plant, PlantParams
+from omrctl.studies.identify import COND_WARN, PlanSpec, fit, plan, simulate_profile, wheel_force_limit
+from omrctl.studies.identify.study import differentiated_fit
+from omrctl.loop.log import Log, LogError, Playback, RawTap, SensorSpec, log_of_run, read_log, read_profile
+from omrctl.world.plant import Plant, PlantParams
 
 ROBOT = PlantParams(m=6.0, J=0.21, r=0.04, l=0.25, a=(0.15, 0.12, 0.18), b=(0.006, 0.009, 0.005))
 """A robot that is not the paper's."""
@@ -160,7 +160,7 @@ def test_plan_play_fit_from_the_command_line(tmp_path: Path) -> None:
 
 
 def test_plan_refuses_impossible_settings_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from omrctl.cli import main
+    from omrctl.app.cli import main
 
     out = ["--out", str(tmp_path / "p.csv")]
     assert main(["identify", "plan", "--band", "3,1", *out]) == 2
@@ -187,7 +187,7 @@ def test_plot_draws_a_closed_loop_log_and_an_open_loop_one(tmp_path: Path) -> No
     }
     t = np.arange(2001) / 1000.0
     u = np.column_stack([np.sin(3 * t), np.cos(2 * t), -np.sin(t)])
-    from omrctl.log import write_log
+    from omrctl.loop.log import write_log
 
     write_log(tmp_path / "open.csv", _log(ROBOT, t, u))
     q = _run("plot", str(tmp_path / "open.csv"), "--out", str(tmp_path / "open"))
@@ -206,10 +206,10 @@ def test_slip_on_mujoco_shows_and_estimates_the_grip() -> None:
     grip estimated with the constants of a log without slip is near 0.3; on a floor of
     mu = 2 the same profile does not slip and gives a lower bound below 2 (both sides)."""
     pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
-    from omrctl.identify import estimate_grip
-    from omrctl.identify.signals import signals_of
-    from omrctl.identify.study import excite, noisy_log
-    from omrctl.mujoco.model import ModelOptions
+    from omrctl.studies.identify import estimate_grip
+    from omrctl.loop.log.signals import signals_of
+    from omrctl.studies.identify.study import excite, noisy_log
+    from omrctl.world.mujoco.model import ModelOptions
 
     clean = fit(noisy_log(*excite(PlanSpec(duration=4.0, band=(0.5, 3.0))), 0), r=0.05, l=0.4, m=10.0, bootstrap=0)
     assert clean.grip is not None and not clean.grip.slipped and clean.warnings == []

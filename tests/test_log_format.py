@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.identify import PlanSpec, plan
-from omrctl.log import COLUMNS, Log, LogError, Playback, RawTap, SensorSpec, log_of_run, read_log, write_log
-from omrctl.plant import Plant, PlantParams
+from omrctl.studies.identify import PlanSpec, plan
+from omrctl.loop.log import COLUMNS, Log, LogError, Playback, RawTap, SensorSpec, log_of_run, read_log, write_log
+from omrctl.world.plant import Plant, PlantParams
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -148,7 +148,7 @@ def test_a_bad_log_is_refused_in_one_line(case: str, good: Path, tmp_path: Path)
     bad.write_text(_edit(good.read_text(encoding="utf-8").splitlines(), edit), encoding="utf-8")
     with pytest.raises(LogError):
         log = read_log(bad)
-        from omrctl.identify import fit
+        from omrctl.studies.identify import fit
 
         fit(log, r=0.05, l=0.4, m=10.0, bootstrap=0)
     done = _fit_cli(bad)
@@ -160,7 +160,7 @@ def test_a_bad_log_is_refused_in_one_line(case: str, good: Path, tmp_path: Path)
 
 def test_the_good_log_fits_from_the_command_line(good: Path, tmp_path: Path) -> None:
     """The control for the refusals: the same file unedited gives a parameter file."""
-    from omrctl.params_io import load_params
+    from omrctl.core.params_io import load_params
 
     done = _fit_cli(good)
     assert done.returncode == 0, done.stderr

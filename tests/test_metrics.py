@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from omrctl.metrics import Metrics, compute_metrics
+from omrctl.loop.metrics import Metrics, compute_metrics
 
 
 def _grid(n: int = 11, t_end: float = 10.0) -> np.ndarray:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from omrctl.mujoco.model import (
+from omrctl.world.mujoco.model import (
     ModelOptions,
     _axle_height,
     golden_path,
@@ -25,7 +25,7 @@ from omrctl.mujoco.model import (
     mjcf,
     roller_geometry,
 )
-from omrctl.plant import PHI, PlantParams
+from omrctl.world.plant import PHI, PlantParams
 
 A = np.array([0.2, 0.3, 0.4])
 B = np.array([0.01, 0.015, 0.02])
@@ -37,8 +37,8 @@ def _mujoco() -> Any:
 
 def test_the_core_package_never_imports_mujoco() -> None:
     code = (
-        "import sys, omrctl, omrctl.plant, omrctl.simulate, omrctl.sensors, omrctl.animate, "
-        "omrctl.mujoco.model; assert 'mujoco' not in sys.modules, 'mujoco was imported'"
+        "import sys, omrctl, omrctl.world.plant, omrctl.simulate, omrctl.world.sensors, omrctl.view.animate, "
+        "omrctl.world.mujoco.model; assert 'mujoco' not in sys.modules, 'mujoco was imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
 
@@ -103,7 +103,7 @@ def test_bad_option_names_its_field(field: str, value: float) -> None:
 
 
 def test_engine_variants_cover_the_grid() -> None:
-    from omrctl.mujoco import engine_variants
+    from omrctl.world.mujoco import engine_variants
 
     grid = engine_variants()
     assert len(grid) == 12 and len(set(grid.values())) == 12

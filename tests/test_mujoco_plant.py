@@ -11,13 +11,13 @@ import math
 import numpy as np
 import pytest
 
-import omrctl.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headless machine)
+import omrctl.world.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headless machine)
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
-from omrctl.baselines import ComputedTorque, PDGains  # noqa: E402
-from omrctl.mujoco import ModelOptions, MujocoPlant, equivalent_params  # noqa: E402
-from omrctl.plant import PlantBank, PlantParams, h_matrix  # noqa: E402
+from omrctl.loop.baselines import ComputedTorque, PDGains  # noqa: E402
+from omrctl.world.mujoco import ModelOptions, MujocoPlant, equivalent_params  # noqa: E402
+from omrctl.world.plant import PlantBank, PlantParams, h_matrix  # noqa: E402
 
 XI0 = np.array([0.1, 0.1, 0.1])
 DT = 1e-3

@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-import omrctl.mujoco
+import omrctl.world.mujoco
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
 import omrctl
-from omrctl.mujoco import MujocoPlant
+from omrctl.world.mujoco import MujocoPlant
 
 
 def _run(params: omrctl.Params, robot: omrctl.RobotModel) -> tuple[omrctl.SimResult, np.ndarray]:

@@ -1,4 +1,4 @@
-"""The numpy transcription of the step (omrctl.testing) against the Rust core.
+"""The numpy transcription of the step (omrctl.core.numpy_step) against the Rust core.
 
 Two independent implementations of docs/derivation.md agreeing is the point: the numpy
 one is the benchmark baseline, and this test also cross-checks the core.
@@ -25,9 +25,9 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.plant import Plant, PlantBank
-from omrctl.references import Circle
-from omrctl.testing import NumpyBank, NumpyController
+from omrctl.world.plant import Plant, PlantBank
+from omrctl.world.references import Circle
+from omrctl.core.numpy_step import NumpyBank, NumpyController
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,4 +1,4 @@
-"""Parameter files (omrctl.params_io): TOML and JSON round trips bit for bit, the TOML
+"""Parameter files (omrctl.core.params_io): TOML and JSON round trips bit for bit, the TOML
 writer against tomllib, and every error path naming the file and the field."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.params_io import (
+from omrctl.core.params_io import (
     ParamsFile,
     ParamsFileError,
     dump_params,

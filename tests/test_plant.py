@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
-from omrctl.plant import (
+from omrctl.world.plant import (
     DelayLine,
     Nonlinearity,
     Plant,

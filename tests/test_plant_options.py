@@ -1,4 +1,4 @@
-"""The plant options (omrctl.plant.PlantOptions): unmodelled dynamics beyond (11).
+"""The plant options (omrctl.world.plant.PlantOptions): unmodelled dynamics beyond (11).
 
 Each option off is the paper's plant bit for bit; each on changes the trajectory; the
 scalar plant and the bank agree with every option; the payload's coupled equations keep
@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from omrctl.plant import (
+from omrctl.world.plant import (
     Payload,
     Plant,
     PlantBank,

@@ -33,8 +33,8 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.plant import Plant
-from omrctl.references import Circle
+from omrctl.world.plant import Plant
+from omrctl.world.references import Circle
 
 hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from omrctl.references import (
+from omrctl.world.references import (
     Circle,
     FigureEight,
     LineWithHeading,

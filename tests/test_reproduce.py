@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from omrctl.reproduce import run_case
+from omrctl.studies.reproduce import run_case
 
 
 @pytest.mark.parametrize("case", [1, 2])
@@ -71,7 +71,7 @@ def test_the_recommended_preset_learns_what_the_paper_preset_does_not() -> None:
     """After 5 s of the Case 1 circle: the paper preset's B̂ is ~99 % wrong and its η̂ misses
     η on the heading axis; the recommended preset's B̂ is within 5 % and η̂ within 20 % of η
     on every axis (measured 0.9 %, and 9 %, 8 %, 0.7 %)."""
-    from omrctl.reproduce import learning_trace
+    from omrctl.studies.reproduce import learning_trace
 
     paper = learning_trace("paper", 1).summary()
     rec = learning_trace("recommended", 1).summary()

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.plant import Plant, PlantBank
-from omrctl.sensors import Delayed, EncoderOdometry, Gyro, TrueState, WheelEncoders, as_noise_model
+from omrctl.world.plant import Plant, PlantBank
+from omrctl.world.sensors import Delayed, EncoderOdometry, Gyro, TrueState, WheelEncoders, as_noise_model
 
 DT = 1e-3
 U = np.array([[1.0, 2.0, 3.0], [3.0, -2.0, 1.0]])
@@ -186,7 +186,7 @@ def test_encoders_see_a_spinning_wheel_on_mujoco() -> None:
     at mu = 1, stall force 96 N against 33 N of grip) the encoder velocity overstates
     the robot's true velocity; on plant (11) the two agree by construction."""
     pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed")
-    from omrctl.mujoco import ModelOptions, MujocoPlant
+    from omrctl.world.mujoco import ModelOptions, MujocoPlant
 
     def speeds(mu: float) -> tuple[float, float]:
         plant = MujocoPlant(options=ModelOptions(mu=mu))

@@ -1,4 +1,4 @@
-"""The raw sensor signals of omrctl.sensors: encoder counters from the wheel angles, the
+"""The raw sensor signals of omrctl.world.sensors: encoder counters from the wheel angles, the
 rate gyro's bias, noise and scale error, pose fixes with rate, latency, noise and
 dropouts."""
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.sensors import EncoderCounts, PoseFixes, RateGyro
+from omrctl.world.sensors import EncoderCounts, PoseFixes, RateGyro
 
 
 def test_counts_follow_the_wheels_of_plant_11_and_wrap() -> None:

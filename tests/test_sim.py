@@ -1,4 +1,4 @@
-"""The one closed loop (omrctl.sim): rows and blocks, failures, hooks, plants, the
+"""The one closed loop (omrctl.loop): rows and blocks, failures, hooks, plants, the
 streaming metrics, and the package's promises (deprecated paths, the plot extra)."""
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.baselines import PID, Funnel, PIDBank, PIDGains
-from omrctl.metrics import MetricsAccumulator, compute_metrics
-from omrctl.plant import Plant, PlantBank, PlantParams, SensorNoise
-from omrctl.references import Circle
-from omrctl.sim import Accumulate, Delayed, Held, Noisy, Recorder, SupplyLimit, run, simulate
+from omrctl.loop.baselines import PID, Funnel, PIDBank, PIDGains
+from omrctl.loop.metrics import MetricsAccumulator, compute_metrics
+from omrctl.world.plant import Plant, PlantBank, PlantParams, SensorNoise
+from omrctl.world.references import Circle
+from omrctl.loop import Accumulate, Delayed, Held, Noisy, Recorder, SupplyLimit, run, simulate
 
 
 def _rows_run(blocks: Any, plant: Any, xi0: np.ndarray, **kw: Any) -> tuple[Any, dict[str, np.ndarray]]:
@@ -168,7 +168,7 @@ def test_the_streaming_metrics_are_compute_metrics_in_blocks() -> None:
 
 def test_the_old_module_path_still_works_with_a_warning() -> None:
     assert callable(omrctl.simulate)
-    import omrctl.sim as m
+    import omrctl.loop as m
 
     assert m.simulate is omrctl.simulate
     with warnings.catch_warnings(record=True) as w:
@@ -176,23 +176,26 @@ def test_the_old_module_path_still_works_with_a_warning() -> None:
         from omrctl.simulate import SimResult, simulate as old_simulate
 
         assert old_simulate is omrctl.simulate and SimResult is omrctl.SimResult
-    assert any(issubclass(x.category, DeprecationWarning) and "omrctl.sim" in str(x.message) for x in w)
+    assert any(issubclass(x.category, DeprecationWarning) and "omrctl.loop" in str(x.message) for x in w)
     assert callable(omrctl.simulate)  # importing the old path did not replace the function
-    code = "import warnings; warnings.simplefilter('error'); import omrctl.evaluate"
+    code = "import warnings; warnings.simplefilter('error'); from omrctl.evaluate import evaluate"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert proc.returncode != 0 and "omrctl.eval" in proc.stderr
+    assert proc.returncode != 0 and "omrctl.studies.eval" in proc.stderr
+    code = "from omrctl.evaluate import evaluate; import omrctl.studies.eval as e; print(evaluate is e.evaluate)"
+    proc = subprocess.run([sys.executable, "-W", "ignore", "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.strip() == "True", proc.stderr
 
 
 def test_plotting_without_matplotlib_names_the_extra(tmp_path: Any) -> None:
     block = "import sys; sys.modules['matplotlib'] = None\n"
-    proc = subprocess.run([sys.executable, "-c", block + "from omrctl.cli import main; "
+    proc = subprocess.run([sys.executable, "-c", block + "from omrctl.app.cli import main; "
                            f"sys.exit(main(['reproduce', '--out', {str(tmp_path)!r}, '--rates', '']))"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "omrctl[plot]" in proc.stderr, proc.stderr
-    proc = subprocess.run([sys.executable, "-c", block + "import omrctl.plots"], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, "-c", block + "import omrctl.view.plots"], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode != 0 and "omrctl[plot]" in proc.stderr
-    proc = subprocess.run([sys.executable, "-c", block + "import omrctl, omrctl.eval, omrctl.faults; "
+    proc = subprocess.run([sys.executable, "-c", block + "import omrctl, omrctl.studies.eval, omrctl.studies.faults; "
                            "print(omrctl.simulate(omrctl.Controller(omrctl.Params.paper(1)), duration=0.1).completed)"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip() == "True", proc.stderr

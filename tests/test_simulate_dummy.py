@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from omrctl.plant import PHI, Plant, PlantParams, SensorNoise, Vec3
-from omrctl.progress import Progress, format_seconds
-from omrctl.references import Circle, FigureEight, sample_reference
-from omrctl.sim import SimResult, simulate
+from omrctl.world.plant import PHI, Plant, PlantParams, SensorNoise, Vec3
+from omrctl.core.progress import Progress, format_seconds
+from omrctl.world.references import Circle, FigureEight, sample_reference
+from omrctl.loop import SimResult, simulate
 
 
 @dataclass
@@ -200,7 +200,7 @@ def test_progress_bar_modes(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_paper_figures_are_written(tmp_path: Path) -> None:
-    from omrctl.plots import paper_figures
+    from omrctl.view.plots import paper_figures
 
     c1 = simulate(ComputedTorquePD(), duration=2.0, rate_hz=200.0, progress=False,
                   label="case 1")

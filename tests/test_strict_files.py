@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 import omrctl
-from omrctl.params_io import ParamsFileError, load_params
+from omrctl.core.params_io import ParamsFileError, load_params
 
 ENV = {**os.environ, "MPLBACKEND": "Agg"}
 MAX_LINE = 240  # "about 200 characters": the message plus a path of a few dozen

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.params_io import dump_params, parse_params, preset_file
+from omrctl.core.params_io import dump_params, parse_params, preset_file
 
 
 def test_the_grip_follows_the_mass_and_mu() -> None:

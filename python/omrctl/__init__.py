@@ -12,12 +12,12 @@ through the compiled module ``omrctl._omrctl``::
 
 Symbols follow the paper: ``rho`` is the performance bound rho (15), ``switch`` the
 smooth switch varrho (32), ``theta_a_hat`` / ``theta_b_hat`` the adapted estimates.
-The closed-loop tools live in submodules: ``omrctl.plant`` (the robot, (11)),
-``omrctl.references``, ``omrctl.sim`` (the closed loop and its hooks),
-``omrctl.metrics``, ``omrctl.eval`` (the evaluation suite), ``omrctl.faults`` and
-``omrctl.plots``.  The most used names are re-exported here:
+The closed-loop tools live in submodules: ``omrctl.world.plant`` (the robot, (11)),
+``omrctl.world.references``, ``omrctl.loop`` (the closed loop and its hooks),
+``omrctl.loop.metrics``, ``omrctl.studies.eval`` (the evaluation suite), ``omrctl.studies.faults`` and
+``omrctl.view.plots``.  The most used names are re-exported here:
 ``omrctl.simulate(controller, ...)`` runs the sampled closed loop and returns a
-:class:`SimResult`.  ``omrctl.plots`` needs matplotlib (``pip install 'omrctl[plot]'``)
+:class:`SimResult`.  ``omrctl.view.plots`` needs matplotlib (``pip install 'omrctl[plot]'``)
 and is imported on demand.
 """
 
@@ -45,10 +45,10 @@ from ._omrctl import (
     StepError,
     __version__,
 )
-from .metrics import Metrics, compute_metrics
-from .plant import Plant, PlantBank, PlantOptions, PlantParams
-from .references import Circle, FigureEight, LineWithHeading
-from .sim import SimResult, simulate
+from .loop import SimResult, simulate
+from .loop.metrics import Metrics, compute_metrics
+from .world.plant import Plant, PlantBank, PlantOptions, PlantParams
+from .world.references import Circle, FigureEight, LineWithHeading
 
 _register_deprecated()
 

@@ -1,10 +1,11 @@
 """Deprecated import paths, kept for one release.
 
-``omrctl.simulate`` is the function :func:`omrctl.sim.simulate`; the module of that name
-is now :mod:`omrctl.sim`.  So that ``from omrctl.simulate import SimResult, simulate``
+``omrctl.simulate`` is the function :func:`omrctl.loop.simulate`; the module of that name
+is now :mod:`omrctl.loop`.  So that ``from omrctl.simulate import SimResult, simulate``
 keeps working without the module hiding the function (or the function the module), the
-old path is registered here as an alias module that forwards to :mod:`omrctl.sim` with a
-``DeprecationWarning``; ``omrctl.simulate`` itself stays the function.
+old path is registered here as an alias module that forwards to :mod:`omrctl.loop` with a
+``DeprecationWarning``; ``omrctl.simulate`` itself stays the function.  ``omrctl.evaluate``
+(the evaluation suite's old module) forwards to :mod:`omrctl.studies.eval` the same way.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ class _Alias(types.ModuleType):
             raise AttributeError(attr)
         warnings.warn(
             f"importing from the module {self.__name__} is deprecated and will be removed in the "
-            f"next release: import from {self._target} (omrctl.simulate is the function)",
+            f"next release: import from {self._target}",
             DeprecationWarning,
             stacklevel=2,
         )
@@ -39,4 +40,5 @@ class _Alias(types.ModuleType):
 
 def register() -> None:
     """Registers the deprecated module paths."""
-    sys.modules.setdefault("omrctl.simulate", _Alias("omrctl.simulate", "omrctl.sim"))
+    for old, new in (("omrctl.simulate", "omrctl.loop"), ("omrctl.evaluate", "omrctl.studies.eval")):
+        sys.modules.setdefault(old, _Alias(old, new))

@@ -1,0 +1,584 @@
+"""Baseline controllers for comparisons: world-frame PID and computed torque.
+
+Both follow the step interface of :class:`omrctl.Controller` and
+:class:`omrctl.ControllerBank` (``step(t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot)``),
+so :func:`omrctl.simulate` and the evaluation suite drive them exactly as they
+drive the adaptive controller.  Each exists as a vectorised bank of N rows
+(:class:`PIDBank`, :class:`ComputedTorqueBank`, inputs of shape (N, 3)) and as a single
+controller wrapping a bank of one row (:class:`PID`, :class:`ComputedTorque`, inputs of
+length 3).
+
+**From a generalised force to wheel voltages.**  The plant (11) is
+``M xi_ddot = H^T f + h(xi, xi_dot)`` with wheel forces ``f_i = (a_i u_i - b_i omega_i)/r``
+and ``omega = r^-1 H xi_dot``.  A wanted generalised force F is produced by the wheel
+forces ``f = H^-T F`` (H^-1 in closed form (7)), and those by the voltages
+
+    u_i = (r f_i + b_i omega_i) / a_i.
+
+:meth:`RobotModel.voltage_for` evaluates this with the model's own constants.
+
+* :class:`PIDBank`: one PID per world axis (x_p, y_p, theta) on e = xi - xi_d (13),
+  with the reference acceleration fed forward, giving a wanted acceleration
+  ``a = xi_d_ddot - K_p e - K_i int e dt - K_d e_dot``.  It is mapped through the
+  *nominal* robot (Section 4's constants, whatever the real robot is), ``F = M a`` and
+  the voltage law above, so each axis is a double integrator with unit gain when the
+  robot is nominal.  The friction term ``b_i omega_i`` is included because it is known
+  to the same accuracy as ``a_i``; h is not modelled.  Anti-windup: conditional
+  integration, the integrator holds on the step after one where the voltage limit acted.
+* :class:`ComputedTorqueBank`: ``u = B^-1 (xi_d_ddot - K_d e_dot - K_p e - eta)`` with
+  the *true* ``B = r^-1 M^-1 H^T I_a`` and ``eta = M^-1 (h - r^-2 H^T I_b H xi_dot)``
+  (24) of each row's robot.  It knows everything except external disturbances, so it is
+  an upper bound for any adaptive law.  ``use_eta=False`` drops h (friction is still
+  compensated), to show what modelling h is worth.
+
+Both apply the same voltage limit as the core (direction-preserving uniform scaling,
+``u <- kappa u`` with ``kappa = min(1, u_max / max_i |u_i|)``).
+
+Gains come from a closed-loop bandwidth omega [rad/s]: :meth:`PIDGains.from_bandwidth`
+places the three poles of each axis ``e''' + K_d e'' + K_p e' + K_i e = 0`` at -omega
+(``K_p = 3 omega^2``, ``K_i = omega^3``, ``K_d = 3 omega``);
+:meth:`PDGains.from_bandwidth` places the two poles of ``e'' + K_d e' + K_p e = 0`` at
+-omega (``K_p = omega^2``, ``K_d = 2 omega``).  How omega is chosen is the evaluation
+suite's business (:func:`omrctl.evaluate.tune_bandwidth`).
+
+Outputs have the fields of :class:`omrctl.Output` / :class:`omrctl.BankOutput`.  Those
+without a meaning here are filled so that the closed-loop tools still work: ``u_a`` and
+``u_s`` are zero (there is no blend), ``switch`` is 0 (there is no switch; it must be
+finite for :func:`omrctl.loop.metrics.compute_metrics`), and ``s``, ``eps``, ``s_hat`` and
+``det`` are NaN.  ``rho`` is the prescribed funnel (15) the run is judged against
+(:class:`Funnel`, not used for control) and ``funnel_violated`` is ``|e_i| >= rho_i``;
+``eta_hat`` is the eta the law used (zero for the PID); ``gain_capped`` is False (there is
+no sliding-mode gain).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .._omrctl import Params
+from ..world.plant import PHI, ArrayNonlinearity, PlantParams, section4_h_array
+
+__all__ = [
+    "Funnel",
+    "RobotModel",
+    "PIDGains",
+    "PDGains",
+    "BaselineBankOutput",
+    "BaselineOutput",
+    "PIDBank",
+    "ComputedTorqueBank",
+    "PID",
+    "ComputedTorque",
+    "limit_voltage",
+]
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+
+def _gain_rows(rows: Sequence[Sequence[float]], n: int, name: str) -> FloatArray:
+    """Per-row gains (N, 3) from one row of 3 or N of them."""
+    a = np.asarray(rows, dtype=np.float64)
+    if a.shape not in ((1, 3), (n, 3)):
+        raise ValueError(f"{name}: need 1 or {n} gain sets, got {a.shape[0]}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite")
+    return np.array(np.broadcast_to(a, (n, 3)))
+
+
+@dataclass(frozen=True)
+class Funnel:
+    """The prescribed performance bound (15), ``rho_i(t) = (rho_0 - rho_inf) e^{-alpha_0 t}
+    + rho_inf``, with t counted from the first step (as the core does, D2)."""
+
+    rho_0: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    rho_inf: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    alpha_0: tuple[float, float, float] = (0.5, 0.5, 0.5)
+
+    @classmethod
+    def of(cls, params: Params) -> Funnel:
+        """The funnel of a controller's parameters."""
+
+        def t3(a: FloatArray) -> tuple[float, float, float]:
+            return (float(a[0]), float(a[1]), float(a[2]))
+
+        return cls(t3(params.rho_0), t3(params.rho_inf), t3(params.alpha_0))
+
+    def rho(self, t: float | FloatArray) -> FloatArray:
+        """rho(t): shape (3,) for a scalar t, (N, 3) for t of shape (N,)."""
+        r0 = np.asarray(self.rho_0)
+        ri = np.asarray(self.rho_inf)
+        a0 = np.asarray(self.alpha_0)
+        ts = np.asarray(t, dtype=np.float64)
+        out: FloatArray = (r0 - ri) * np.exp(-a0 * ts[..., None]) + ri
+        return out
+
+
+def limit_voltage(u: FloatArray, u_max: float) -> tuple[FloatArray, BoolArray]:
+    """Scale each row of u (N, 3) uniformly so that ``max_i |u_i| <= u_max`` (the
+    direction is kept, as in the core's D5).  Returns the limited u and the rows where
+    the limit acted."""
+    peak = np.abs(u).max(axis=1)
+    sat = peak > u_max
+    if not sat.any():
+        return u, sat
+    kappa = np.where(sat, u_max / np.where(sat, peak, 1.0), 1.0)
+    limited: FloatArray = np.clip(u * kappa[:, None], -u_max, u_max)
+    return limited, sat
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """Constants of (11)-(12) for N robots, as arrays (one row per robot).
+
+    Attributes:
+        m, J, r, l: shape (N,).
+        a, b: motor constants, shape (N, 3).
+    """
+
+    m: FloatArray
+    J: FloatArray
+    r: FloatArray
+    l: FloatArray
+    a: FloatArray
+    b: FloatArray
+
+    @classmethod
+    def of(cls, params: PlantParams | Sequence[PlantParams], n: int = 1) -> RobotModel:
+        """From one parameter set repeated n times, or one set per row."""
+        plist = [params] * n if isinstance(params, PlantParams) else list(params)
+        if not plist:
+            raise ValueError("RobotModel needs at least one robot")
+        return cls(
+            m=np.array([p.m for p in plist]),
+            J=np.array([p.J for p in plist]),
+            r=np.array([p.r for p in plist]),
+            l=np.array([p.l for p in plist]),
+            a=np.array([p.a for p in plist]),
+            b=np.array([p.b for p in plist]),
+        )
+
+    def __len__(self) -> int:
+        return int(self.m.size)
+
+    def _angles(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+        ang = theta[:, None] + np.asarray(PHI)
+        return np.sin(ang), np.cos(ang)
+
+    def voltage_for(self, xi: FloatArray, xi_dot: FloatArray, force: FloatArray) -> FloatArray:
+        """Wheel voltages that produce the generalised force ``force`` (N, 3) at the state
+        (xi, xi_dot): ``f = H^-T F`` (7), ``u_i = (r f_i + b_i omega_i) / a_i``."""
+        sn, cs = self._angles(xi[:, 2])
+        lw = (self.l * xi_dot[:, 2])[:, None]
+        hv = -sn * xi_dot[:, 0:1] + cs * xi_dot[:, 1:2] + lw  # H xi_dot = r omega
+        f = (2.0 / 3.0) * (-sn * force[:, 0:1] + cs * force[:, 1:2] + (force[:, 2] / (2.0 * self.l))[:, None])
+        r = self.r[:, None]
+        u: FloatArray = (r * f + self.b * hv / r) / self.a
+        return u
+
+    def mass_times(self, acc: FloatArray) -> FloatArray:
+        """M a for accelerations a (N, 3), M = diag(m, m, J) (12)."""
+        out: FloatArray = acc.copy()
+        out[:, 0] *= self.m
+        out[:, 1] *= self.m
+        out[:, 2] *= self.J
+        return out
+
+    def mass_inv_times(self, force: FloatArray) -> FloatArray:
+        """M^-1 F for generalised forces F (N, 3)."""
+        out: FloatArray = force.copy()
+        out[:, 0] /= self.m
+        out[:, 1] /= self.m
+        out[:, 2] /= self.J
+        return out
+
+
+def _bandwidth(omega: float) -> float:
+    if not omega > 0.0:
+        raise ValueError(f"omega must be positive, got {omega}")
+    return float(omega)
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Per-axis PID gains (x_p, y_p, theta) in acceleration units: K_p [1/s^2],
+    K_i [1/s^3], K_d [1/s]."""
+
+    kp: tuple[float, float, float]
+    ki: tuple[float, float, float]
+    kd: tuple[float, float, float]
+
+    @classmethod
+    def from_bandwidth(cls, omega: float) -> PIDGains:
+        """Triple pole at -omega on every axis: K_p = 3 w^2, K_i = w^3, K_d = 3 w."""
+        w = _bandwidth(omega)
+        return cls((3 * w * w,) * 3, (w**3,) * 3, (3 * w,) * 3)
+
+
+@dataclass(frozen=True)
+class PDGains:
+    """Per-axis PD gains of the computed-torque law: K_p [1/s^2], K_d [1/s]."""
+
+    kp: tuple[float, float, float]
+    kd: tuple[float, float, float]
+
+    @classmethod
+    def from_bandwidth(cls, omega: float) -> PDGains:
+        """Double pole at -omega on every axis: K_p = w^2, K_d = 2 w."""
+        w = _bandwidth(omega)
+        return cls((w * w,) * 3, (2 * w,) * 3)
+
+
+@dataclass(frozen=True)
+class BaselineBankOutput:
+    """One bank step of a baseline: the fields of :class:`omrctl.BankOutput`.
+
+    ``ok`` is all True and ``error`` all None: the baselines have no rejected steps (a
+    non-finite result shows up as non-finite ``u``).
+    """
+
+    u: FloatArray
+    u_a: FloatArray
+    u_s: FloatArray
+    switch: FloatArray
+    s: FloatArray
+    eps: FloatArray
+    e: FloatArray
+    rho: FloatArray
+    det: FloatArray
+    s_hat: FloatArray
+    eta_hat: FloatArray
+    dt: FloatArray
+    force_scale: FloatArray
+    saturated: BoolArray
+    traction_limited: BoolArray
+    funnel_violated: BoolArray
+    gain_capped: BoolArray
+    ok: BoolArray
+    error: list[str | None]
+
+    def __len__(self) -> int:
+        return int(self.u.shape[0])
+
+    def row(self, i: int) -> BaselineOutput:
+        """Row i as a single controller's output."""
+        return BaselineOutput(
+            u=self.u[i],
+            u_a=self.u_a[i],
+            u_s=self.u_s[i],
+            switch=float(self.switch[i]),
+            s=self.s[i],
+            eps=self.eps[i],
+            e=self.e[i],
+            rho=self.rho[i],
+            det=float(self.det[i]),
+            s_hat=self.s_hat[i],
+            eta_hat=self.eta_hat[i],
+            dt=float(self.dt[i]),
+            force_scale=float(self.force_scale[i]),
+            saturated=bool(self.saturated[i]),
+            traction_limited=bool(self.traction_limited[i]),
+            funnel_violated=bool(self.funnel_violated[i]),
+            gain_capped=bool(self.gain_capped[i]),
+        )
+
+
+@dataclass(frozen=True)
+class BaselineOutput:
+    """One step of a single baseline controller: the fields of :class:`omrctl.Output`."""
+
+    u: FloatArray
+    u_a: FloatArray
+    u_s: FloatArray
+    switch: float
+    s: FloatArray
+    eps: FloatArray
+    e: FloatArray
+    rho: FloatArray
+    det: float
+    s_hat: FloatArray
+    eta_hat: FloatArray
+    dt: float
+    force_scale: float
+    saturated: bool
+    traction_limited: bool
+    funnel_violated: bool
+    gain_capped: bool
+
+
+class _WorldFrameBank:
+    """Shared machinery: input shapes, step times, the funnel report and the limit.
+
+    All rows share the time t of a step (a scalar), as in a synchronous Monte Carlo.
+    """
+
+    def __init__(self, n: int, funnel: Funnel, u_max: float) -> None:
+        if n < 1:
+            raise ValueError("n must be >= 1")
+        if not u_max > 0.0:
+            raise ValueError("u_max must be positive")
+        self.n = int(n)
+        self.funnel = funnel
+        self.u_max = float(u_max)
+        self._t_prev: float | None = None
+        self._t_0 = 0.0
+        # the outputs without a meaning here (read-only, shared by every step)
+        nan3 = np.full((self.n, 3), np.nan)
+        zero3 = np.zeros((self.n, 3))
+        zero = np.zeros(self.n)
+        nan = np.full(self.n, np.nan)
+        one = np.ones(self.n)
+        ok = np.ones(self.n, dtype=np.bool_)
+        false = np.zeros(self.n, dtype=np.bool_)
+        for a in (nan3, zero3, zero, one, nan, ok, false):
+            a.setflags(write=False)
+        self._nan3, self._zero3, self._zero, self._nan, self._ok = nan3, zero3, zero, nan, ok
+        self._one = one
+        self._false = false
+
+    def __len__(self) -> int:
+        return self.n
+
+    def reset(self) -> None:
+        """Back to the initial state (no history)."""
+        self._t_prev = None
+
+    def _inputs(self, args: Sequence[npt.ArrayLike]) -> list[FloatArray]:
+        out = []
+        for a in args:
+            v = np.asarray(a, dtype=np.float64)
+            if v.shape != (self.n, 3):
+                raise ValueError(f"inputs must have shape ({self.n}, 3), got {v.shape}")
+            out.append(v)
+        return out
+
+    def _time(self, t: float) -> tuple[float, float]:
+        """(t, dt); dt is 0 on the first step."""
+        ts = float(t)
+        if not math.isfinite(ts):
+            raise ValueError("t must be finite")
+        if self._t_prev is None:
+            self._t_0 = ts
+            dt = 0.0
+        elif ts <= self._t_prev:
+            raise ValueError("time must increase from one step to the next")
+        else:
+            dt = ts - self._t_prev
+        self._t_prev = ts
+        return ts, dt
+
+    def step(
+        self,
+        t: float,
+        xi: npt.ArrayLike,
+        xi_dot: npt.ArrayLike,
+        xi_d: npt.ArrayLike,
+        xi_d_dot: npt.ArrayLike,
+        xi_d_ddot: npt.ArrayLike,
+    ) -> BaselineBankOutput:
+        """One step of every row at time t; vectors have shape (N, 3)."""
+        x, xd, r, rd, rdd = self._inputs((xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot))
+        ts, dt = self._time(t)
+        e = x - r
+        e_dot = xd - rd
+        return self._law(ts, dt, x, xd, e, e_dot, rdd)
+
+    def _law(
+        self, ts: float, dt: float, x: FloatArray, xd: FloatArray, e: FloatArray, e_dot: FloatArray, rdd: FloatArray
+    ) -> BaselineBankOutput:
+        """The control law of one step: state x, xd; error e, e_dot; reference
+        acceleration rdd (all (N, 3)); t and the interval since the last step."""
+        raise NotImplementedError
+
+    def _output(self, ts: float, dt: float, e: FloatArray, u: FloatArray, eta: FloatArray) -> BaselineBankOutput:
+        limited, sat = limit_voltage(u, self.u_max)
+        rho = np.broadcast_to(self.funnel.rho(ts - self._t_0), (self.n, 3))
+        return BaselineBankOutput(
+            u=limited,
+            u_a=self._zero3,
+            u_s=self._zero3,
+            switch=self._zero,
+            s=self._nan3,
+            eps=self._nan3,
+            e=e,
+            rho=rho,
+            det=self._nan,
+            s_hat=self._nan3,
+            eta_hat=eta,
+            dt=np.full(self.n, dt),
+            force_scale=self._one,
+            saturated=sat,
+            traction_limited=self._false,
+            funnel_violated=np.any(np.abs(e) >= rho, axis=1),
+            gain_capped=self._false,
+            ok=self._ok,
+            error=[None] * self.n,
+        )
+
+
+class PIDBank(_WorldFrameBank):
+    """N world-frame PID controllers with reference-acceleration feed-forward, mapped to
+    voltages through the nominal robot (see the module docstring).
+
+    Args:
+        gains: per-axis gains, shared by all rows or one set per row.
+        n: number of rows.
+        nominal: the robot the mapping assumes (default Section 4's).
+        funnel: the funnel reported in ``rho`` (not used for control).
+        u_max: voltage limit [V].
+    """
+
+    def __init__(
+        self,
+        gains: PIDGains | Sequence[PIDGains],
+        n: int = 1,
+        *,
+        nominal: PlantParams | None = None,
+        funnel: Funnel | None = None,
+        u_max: float = 12.0,
+    ) -> None:
+        super().__init__(n, funnel if funnel is not None else Funnel(), u_max)
+        g = [gains] if isinstance(gains, PIDGains) else list(gains)
+        self._kp = _gain_rows([x.kp for x in g], self.n, "kp")
+        self._ki = _gain_rows([x.ki for x in g], self.n, "ki")
+        self._kd = _gain_rows([x.kd for x in g], self.n, "kd")
+        self.model = RobotModel.of(nominal if nominal is not None else PlantParams(), self.n)
+        self._integral: FloatArray = np.zeros((self.n, 3))
+        self._held: BoolArray = np.zeros(self.n, dtype=np.bool_)
+
+    def reset(self) -> None:
+        """Zero the integrators and forget the step history."""
+        super().reset()
+        self._integral = np.zeros((self.n, 3))
+        self._held = np.zeros(self.n, dtype=np.bool_)
+
+    def _law(
+        self, ts: float, dt: float, x: FloatArray, xd: FloatArray, e: FloatArray, e_dot: FloatArray, rdd: FloatArray
+    ) -> BaselineBankOutput:
+        if dt > 0.0:
+            self._integral = self._integral + np.where(self._held[:, None], 0.0, e * dt)
+        acc = rdd - self._kp * e - self._ki * self._integral - self._kd * e_dot
+        u = self.model.voltage_for(x, xd, self.model.mass_times(acc))
+        out = self._output(ts, dt, e, u, np.zeros((self.n, 3)))
+        self._held = out.saturated
+        return out
+
+
+class ComputedTorqueBank(_WorldFrameBank):
+    """N computed-torque controllers with each row's true robot model.
+
+    Args:
+        gains: per-axis PD gains, shared by all rows or one set per row.
+        model: the true constants of each row's robot (``RobotModel.of(plant_params)``).
+        h: the true nonlinearity of (11), vectorised; used when ``use_eta`` is True.
+        use_eta: cancel h (True, the full computed torque) or leave it (False).
+        funnel: the funnel reported in ``rho`` (not used for control).
+        u_max: voltage limit [V].
+    """
+
+    def __init__(
+        self,
+        gains: PDGains | Sequence[PDGains],
+        model: RobotModel,
+        *,
+        h: ArrayNonlinearity | None = section4_h_array,
+        use_eta: bool = True,
+        funnel: Funnel | None = None,
+        u_max: float = 12.0,
+    ) -> None:
+        super().__init__(len(model), funnel if funnel is not None else Funnel(), u_max)
+        g = [gains] if isinstance(gains, PDGains) else list(gains)
+        self._kp = _gain_rows([x.kp for x in g], self.n, "kp")
+        self._kd = _gain_rows([x.kd for x in g], self.n, "kd")
+        self.model = model
+        self.h = h if use_eta else None
+
+    def _law(
+        self, ts: float, dt: float, x: FloatArray, xd: FloatArray, e: FloatArray, e_dot: FloatArray, rdd: FloatArray
+    ) -> BaselineBankOutput:
+        acc = rdd - self._kp * e - self._kd * e_dot
+        # u = B^-1 (acc - eta): voltage_for compensates the friction part of eta, and h
+        # is taken off the wanted force.
+        force = self.model.mass_times(acc)
+        eta = -self._friction_accel(x, xd)
+        if self.h is not None:
+            hv = self.h(x, xd)
+            force = force - hv
+            eta = eta + self.model.mass_inv_times(hv)
+        u = self.model.voltage_for(x, xd, force)
+        return self._output(ts, dt, e, u, eta)
+
+    def _friction_accel(self, xi: FloatArray, xi_dot: FloatArray) -> FloatArray:
+        """M^-1 r^-2 H^T I_b H xi_dot, the friction part of -eta (24)."""
+        m = self.model
+        ang = xi[:, 2][:, None] + np.asarray(PHI)
+        sn, cs = np.sin(ang), np.cos(ang)
+        hv = -sn * xi_dot[:, 0:1] + cs * xi_dot[:, 1:2] + (m.l * xi_dot[:, 2])[:, None]
+        fb = m.b * hv / (m.r**2)[:, None]
+        out = np.empty_like(xi)
+        out[:, 0] = -(sn * fb).sum(axis=1) / m.m
+        out[:, 1] = (cs * fb).sum(axis=1) / m.m
+        out[:, 2] = m.l * fb.sum(axis=1) / m.J
+        return out
+
+
+class _Single:
+    """A bank of one row behind the single-controller step signature."""
+
+    _bank: PIDBank | ComputedTorqueBank
+
+    def step(
+        self,
+        t: float,
+        xi: npt.ArrayLike,
+        xi_dot: npt.ArrayLike,
+        xi_d: npt.ArrayLike,
+        xi_d_dot: npt.ArrayLike,
+        xi_d_ddot: npt.ArrayLike,
+    ) -> BaselineOutput:
+        """One step; vectors of length 3."""
+        args: list[Any] = [
+            np.asarray(v, dtype=np.float64).reshape(1, 3) for v in (xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot)
+        ]
+        return self._bank.step(t, *args).row(0)
+
+    def reset(self) -> None:
+        """Back to the initial state."""
+        self._bank.reset()
+
+
+class PID(_Single):
+    """A single :class:`PIDBank` controller (same arguments, without ``n``)."""
+
+    def __init__(
+        self,
+        gains: PIDGains,
+        *,
+        nominal: PlantParams | None = None,
+        funnel: Funnel | None = None,
+        u_max: float = 12.0,
+    ) -> None:
+        self._bank = PIDBank(gains, 1, nominal=nominal, funnel=funnel, u_max=u_max)
+
+
+class ComputedTorque(_Single):
+    """A single :class:`ComputedTorqueBank` controller for the robot ``plant``."""
+
+    def __init__(
+        self,
+        gains: PDGains,
+        plant: PlantParams | None = None,
+        *,
+        h: ArrayNonlinearity | None = section4_h_array,
+        use_eta: bool = True,
+        funnel: Funnel | None = None,
+        u_max: float = 12.0,
+    ) -> None:
+        model = RobotModel.of(plant if plant is not None else PlantParams())
+        self._bank = ComputedTorqueBank(gains, model, h=h, use_eta=use_eta, funnel=funnel, u_max=u_max)

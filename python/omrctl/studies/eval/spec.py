@@ -1,0 +1,504 @@
+"""What the evaluation compares: controllers, scenarios, conditions and suite sizes.
+
+Every controller (:data:`CONTROLLERS`) drives the same plant through the same step
+interface: the core's :class:`omrctl.ControllerBank` for the adaptive controller and its
+ablations, :mod:`omrctl.loop.baselines` for PID and computed torque.  A core row names a
+parameter preset (:data:`PRESETS`, ``"paper"`` by default) and its overrides, so a new
+preset is one entry there and one :class:`ControllerSpec`.  A condition says how the
+plant and the measurements differ from the ideal: parameter spread, a push, a supply
+limit, noise, delay, and (the ``"plant"`` group) unmodelled dynamics
+(:class:`omrctl.world.plant.PlantOptions`) on a plant engine (:data:`ENGINES` in
+:mod:`omrctl.studies.eval.jobs`; the paper's model (11) by default).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any, Literal
+
+import numpy as np
+
+from ..._omrctl import Params, RobotModel
+from ...core._typing import FloatArray
+from ...loop.baselines import Funnel
+from ...world.plant import Payload, PlantOptions, Slope, WheelFriction
+from ...world.references import Circle, FigureEight, LineWithHeading, Reference
+
+__all__ = [
+    "PRESETS",
+    "ControllerSpec",
+    "CONTROLLERS",
+    "MAIN_CONTROLLERS",
+    "EXTRA_CONTROLLERS",
+    "MUJOCO_CONTROLLERS",
+    "LOW_RATE_CONTROLLERS",
+    "Scenario",
+    "SCENARIOS",
+    "Push",
+    "Condition",
+    "PUSH_FORCE",
+    "PUSH_WIDTH",
+    "NOISE_XI",
+    "NOISE_XI_DOT",
+    "push_condition",
+    "conditions",
+    "plant_conditions",
+    "mujoco_conditions",
+    "SuiteConfig",
+]
+
+Vec3T = tuple[float, float, float]
+
+PRESETS: dict[str, Callable[[int, int], Params]] = {
+    "paper": lambda case, seed: Params.paper(case, seed=seed),
+    # the seed is unused: the recommended preset starts at its prior, not at a random draw
+    "recommended": lambda case, seed: Params.recommended(case, RobotModel.paper()),
+}
+"""Core parameter presets by name: ``preset(case, seed) -> Params``, the seed drawing the
+initial estimates of Monte Carlo run i (``"paper"``: ϑ̂(0) ~ U[0, 0.2)).  ``"recommended"``
+is :meth:`Params.recommended` with Section 4's robot (:meth:`RobotModel.paper`) as the
+nominal model; it ignores the seed, as its estimates start at that model's prior
+(docs/derivation.md §9).  Add one to name it in a :class:`ControllerSpec`."""
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of the comparison.
+
+    Attributes:
+        key: short identifier (tables, JSON).
+        label: name in the report.
+        kind: ``"core"`` (the Rust controller, ``PRESETS[preset](case, seed).replace(
+            **overrides)``), ``"pid"`` or ``"ct"`` (:mod:`omrctl.loop.baselines`).
+        overrides: ``Params.replace`` arguments of a core variant.  ``u_max`` is the
+            condition's unless overridden.
+        use_eta: computed torque only: cancel the true h (True) or not.
+        about: one line for the report.
+        preset: the core parameter preset (a key of :data:`PRESETS`).
+    """
+
+    key: str
+    label: str
+    kind: Literal["core", "pid", "ct"]
+    overrides: tuple[tuple[str, Any], ...] = ()
+    use_eta: bool = True
+    about: str = ""
+    preset: str = "paper"
+
+    def core_params(self, case: int, seed: int, u_max: float) -> Params:
+        """The core parameters of this variant for one run."""
+        try:
+            preset = PRESETS[self.preset]
+        except KeyError:
+            raise KeyError(
+                f"ControllerSpec {self.key!r}: unknown preset {self.preset!r} (known: {', '.join(PRESETS)})"
+            ) from None
+        kw: dict[str, Any] = dict(self.overrides)
+        kw.setdefault("u_max", u_max)
+        return preset(case, seed).replace(**kw)
+
+
+_CONSTANT_BASIS = (("fls_position_centres", (0.0,) * 5), ("fls_velocity_centres", (0.0,) * 3))
+
+_NO_ADAPTATION = (("gamma_1", 1e-6),)
+"""γ₁ = 10⁻⁶: the estimates stay at their start (the core's test
+``recommended_preset_needs_its_adaptation`` turns the adaptation off the same way)."""
+
+CONTROLLERS: dict[str, ControllerSpec] = {
+    c.key: c
+    for c in (
+        ControllerSpec(
+            "paper",
+            "paper preset",
+            "core",
+            about="Params.paper: the paper's gains and random start ϑ̂(0) ~ U[0, 0.2), in the default "
+            "discrete realisation: implicit adaptation, b_max = 8, u_max = 12 V, boundary layer 0.05 "
+            "(docs/derivation.md)",
+        ),
+        ControllerSpec(
+            "recommended",
+            "recommended preset",
+            "core",
+            about="Params.recommended with Section 4's robot as the nominal model: estimates start at "
+            "its prior, leak toward it, projected onto a box, known damping in η̂, λ_s = k_s = 20.16 "
+            "(docs/derivation.md §9)",
+            preset="recommended",
+        ),
+        ControllerSpec(
+            "literal",
+            "literal paper",
+            "core",
+            (
+                ("realisation", "forward_euler"),
+                ("u_max", INF),
+                ("b_max", INF),
+                ("boundary_layer", 0.0),
+                ("recovery", False),
+            ),
+            about="forward Euler, no voltage limit, the paper's SMC gain, sign "
+            "function, no recovery guard (derivation.md §6)",
+        ),
+        ControllerSpec(
+            "no_composite",
+            "γ₂ = 0 (Lyapunov only)",
+            "core",
+            (("gamma_2", 0.0),),
+            about="the plain Lyapunov update, the paper's own comparison",
+        ),
+        ControllerSpec(
+            "no_pp",
+            "no prescribed perf.",
+            "core",
+            (("prescribed_performance", False),),
+            about="plain sliding surface s = ė + λ_s e (G = I), no funnel",
+        ),
+        ControllerSpec(
+            "no_switch",
+            "no switch (u_a only)",
+            "core",
+            (("smooth_switch", False), ("recovery", False)),
+            about="ϱ ≡ 1: u = u_a = −B̂⁻¹v alone (recovery off: it would set ϱ = 0)",
+        ),
+        ControllerSpec(
+            "no_fuzzy",
+            "constant basis",
+            "core",
+            _CONSTANT_BASIS,
+            about="all membership centres at 0, so Y_b is constant and η̂ is an "
+            "adaptive bias (no function approximation)",
+        ),
+        ControllerSpec(
+            "rec_no_adapt",
+            "recommended, adaptation off",
+            "core",
+            _NO_ADAPTATION,
+            about="the recommended preset with γ₁ = 10⁻⁶: ϑ̂_a, ϑ̂_b stay at the prior, η̂ is the "
+            "prior's damping term alone",
+            preset="recommended",
+        ),
+        ControllerSpec(
+            "rec_no_composite",
+            "recommended, γ₂ = 0",
+            "core",
+            (("gamma_2", 0.0),),
+            about="the recommended preset with the plain Lyapunov update (claim (ii))",
+            preset="recommended",
+        ),
+        ControllerSpec(
+            "rec_no_fuzzy",
+            "recommended, constant basis",
+            "core",
+            _CONSTANT_BASIS,
+            about="the recommended preset with all membership centres at 0: the FLS part of η̂ is an adaptive bias",
+            preset="recommended",
+        ),
+        ControllerSpec(
+            "pid",
+            "PID (world frame)",
+            "pid",
+            about="per-axis PID + reference acceleration feed-forward through the "
+            "nominal model, tuned as below, anti-windup",
+        ),
+        ControllerSpec(
+            "ct",
+            "computed torque (true model)",
+            "ct",
+            about="u = B⁻¹(ξ̈_d − K_d ė − K_p e − η) with each run's true B and η",
+        ),
+        ControllerSpec(
+            "ct_no_eta",
+            "computed torque, h unknown",
+            "ct",
+            use_eta=False,
+            about="as above with h left out (friction still cancelled)",
+        ),
+    )
+}
+"""Every controller the suite knows, by key."""
+
+MAIN_CONTROLLERS = ("paper", "recommended", "literal", "no_composite", "no_pp", "no_switch", "pid", "ct")
+"""The comparison set of every job (the ablations but ``literal`` are of the paper preset)."""
+
+EXTRA_CONTROLLERS = ("no_fuzzy", "rec_no_adapt", "rec_no_composite", "rec_no_fuzzy", "ct_no_eta")
+"""Added in the undisturbed conditions, for claim (iv), and on the harder plants."""
+
+MUJOCO_CONTROLLERS = ("paper", "recommended", "pid", "ct")
+"""The controllers of the MuJoCo jobs (the ``"mujoco"`` group)."""
+
+LOW_RATE_CONTROLLERS = ("paper", "recommended", "pid")
+"""The controllers of the 200 Hz Monte Carlo on every scenario (the ``"lowrate"`` group)."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A reference trajectory with the funnel (15) of one of the paper's cases."""
+
+    key: str
+    label: str
+    case: int
+    reference: Reference
+
+    @property
+    def funnel(self) -> Funnel:
+        """The funnel of the scenario's case."""
+        return Funnel.of(Params.paper(self.case))
+
+
+SCENARIOS: dict[str, Scenario] = {
+    s.key: s
+    for s in (
+        Scenario("circle1", "Case 1 circle", 1, Circle()),
+        Scenario("circle2", "Case 2 circle", 2, Circle()),
+        Scenario("figure8", "figure-eight", 1, FigureEight(a=0.5, omega=0.4)),
+        Scenario(
+            "line",
+            "line + heading change",
+            1,
+            LineWithHeading(speed=0.2, heading_end=math.pi / 2, t_turn=4.0, turn_duration=4.0),
+        ),
+    )
+}
+"""Section 4's circle in both cases (ρ_∞ = 0.05 / 0.02), a figure-eight (lemniscate of
+Gerono, 0.5 m, 0.4 rad/s, fixed heading) and a 0.2 m/s straight line with a 90° heading
+change between 4 s and 8 s (quintic, C²); the last two use Case 1's funnel."""
+
+
+@dataclass(frozen=True)
+class Push:
+    """An external force pulse ``force`` on [start, start + width) (a push)."""
+
+    force: Vec3T
+    start: float
+    width: float = 0.2
+
+    def at(self, t: float) -> FloatArray:
+        """d(t), shape (3,)."""
+        on = self.start <= t < self.start + self.width
+        return np.asarray(self.force if on else (0.0, 0.0, 0.0), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Condition:
+    """How the plant and the measurements differ from the ideal.
+
+    Attributes:
+        key, label: identifiers.
+        spread: plant constants m, J, a_i, b_i times U[1 - spread, 1 + spread].
+        push: force pulse, or None.
+        u_max: every controller's voltage limit [V] (the literal variant has none).
+        supply: the plant clips each wheel voltage to ±supply [V] (inf: no clip).
+        sigma_xi, sigma_xi_dot: white measurement noise on ξ and ξ̇ (per axis).
+        delay: measurement delay in samples.
+        extras: also run :data:`EXTRA_CONTROLLERS`.
+        plant: unmodelled dynamics of the plant (None: the paper's model (11)).
+        engine: the plant engine (a key of :data:`omrctl.studies.eval.jobs.ENGINES`).
+        mujoco: the MuJoCo engine's :class:`omrctl.world.mujoco.ModelOptions` (engine
+            ``"mujoco"``; None: its defaults).
+        encoders: the controller sees ξ̇ from wheel encoders (8192 counts/rev, differenced
+            over one sample, :class:`omrctl.world.sensors.EncoderOdometry` with the true pose)
+            instead of the true ξ̇.
+    """
+
+    key: str
+    label: str
+    spread: float = 0.3
+    push: Push | None = None
+    u_max: float = 12.0
+    supply: float = INF
+    sigma_xi: Vec3T = (0.0, 0.0, 0.0)
+    sigma_xi_dot: Vec3T = (0.0, 0.0, 0.0)
+    delay: int = 0
+    extras: bool = False
+    plant: PlantOptions | None = None
+    engine: str = "model"
+    mujoco: Any = None
+    encoders: bool = False
+
+    @property
+    def engine_options(self) -> Any:
+        """What the engine is given besides the constants: ``mujoco`` on MuJoCo, else
+        ``plant``."""
+        return self.mujoco if self.engine == "mujoco" else self.plant
+
+    @property
+    def undisturbed(self) -> bool:
+        """No push, noise, delay or extra limit, on the paper's plant: a nominal Monte
+        Carlo condition."""
+        return (
+            self.push is None
+            and self.delay == 0
+            and self.u_max == 12.0
+            and self.supply == INF
+            and not any(self.sigma_xi)
+            and not any(self.sigma_xi_dot)
+            and self.plant is None
+            and self.engine == "model"
+            and not self.encoders
+        )
+
+
+PUSH_FORCE = 150.0
+"""The push of the "push" condition: 150 N along x_p for 0.2 s at half time (30 N s, 3 m/s
+on the nominal 10 kg robot).  On the exact plant the paper preset stays inside the
+Case 1 funnel up to 140 N and leaves it from 150 N on; the push sweep
+(``SuiteConfig.push_forces``) shows the whole range."""
+
+PUSH_WIDTH = 0.2
+"""Duration of every push [s]."""
+
+NOISE_XI: Vec3T = (1e-3, 1e-3, 2e-3)
+"""Pose noise: 1 mm, 1 mm, 2 mrad (one standard deviation)."""
+
+NOISE_XI_DOT: Vec3T = (1e-2, 1e-2, 2e-2)
+"""Velocity noise: 10 mm/s, 10 mm/s, 20 mrad/s."""
+
+
+def push_condition(force: float, duration: float, key: str | None = None) -> Condition:
+    """±30 % plant and a push of ``force`` N along x_p at half time."""
+    return Condition(
+        key or f"push{force:g}", f"±30 % + {force:g} N push", push=Push((force, 0.0, 0.0), 0.5 * duration, PUSH_WIDTH)
+    )
+
+
+def conditions(duration: float) -> dict[str, Condition]:
+    """The conditions of a suite whose runs last ``duration`` s (the push is at half time)."""
+    return {
+        c.key: c
+        for c in (
+            Condition("exact", "exact plant", spread=0.0, extras=True),
+            Condition("mc", "±30 % plant", extras=True),
+            push_condition(PUSH_FORCE, duration, key="push"),
+            Condition("sat6", "±30 % + 6 V supply", u_max=6.0, supply=6.0),
+            Condition("noise", "±30 % + sensor noise", sigma_xi=NOISE_XI, sigma_xi_dot=NOISE_XI_DOT),
+            Condition("delay", "±30 % + 1-sample delay", delay=1),
+        )
+    }
+
+
+def plant_conditions() -> dict[str, Condition]:
+    """The harder unknown dynamics (the ``"plant"`` group): ±30 % plant and one option
+    of :class:`omrctl.world.plant.PlantOptions` at its default, or all of them together."""
+    return {
+        c.key: c
+        for c in (
+            Condition("friction", "±30 % + wheel friction", extras=True, plant=PlantOptions(friction=WheelFriction())),
+            Condition("payload", "±30 % + offset payload", extras=True, plant=PlantOptions(payload=Payload())),
+            Condition("slope", "±30 % + 5° slope", extras=True, plant=PlantOptions(slope=Slope())),
+            Condition("h10", "±30 % + h ×10", extras=True, plant=PlantOptions(h_scale=10.0)),
+            Condition("harder", "±30 % + all four", extras=True, plant=PlantOptions.harder()),
+        )
+    }
+
+
+def mujoco_conditions() -> dict[str, Condition]:
+    """The MuJoCo plant axis (the ``"mujoco"`` group): ±30 % constants on the MuJoCo robot
+    (:class:`omrctl.world.mujoco.MujocoPlant`), its defaults (μ = 1, no motor lag, no gear
+    friction, true ξ̇) and one change at a time.  The options are built on use, so this
+    module does not import MuJoCo."""
+    from ...world.mujoco.model import ModelOptions
+
+    def mj(key: str, label: str, options: ModelOptions, encoders: bool = False) -> Condition:
+        return Condition(key, label, engine="mujoco", mujoco=options, encoders=encoders)
+
+    return {
+        c.key: c
+        for c in (
+            mj("mj_base", "MuJoCo, μ = 1", ModelOptions()),
+            mj("mj_mu08", "MuJoCo, μ = 0.8", ModelOptions(mu=0.8)),
+            mj("mj_mu05", "MuJoCo, μ = 0.5", ModelOptions(mu=0.5)),
+            mj("mj_lag", "MuJoCo, motor lag 2 ms", ModelOptions(motor_lag=0.002)),
+            mj("mj_gear", "MuJoCo, gear friction 0.02 N m", ModelOptions(gear_friction=0.02)),
+            mj("mj_enc", "MuJoCo, encoder-derived ξ̇", ModelOptions(), encoders=True),
+        )
+    }
+
+
+@dataclass(frozen=True)
+class SuiteConfig:
+    """Sizes of a suite run (:meth:`full` or :meth:`quick`)."""
+
+    name: str
+    n_runs: int
+    duration: float
+    rate_hz: float
+    scenarios: tuple[str, ...]
+    disturbed_scenarios: tuple[str, ...]
+    sweep_rates: tuple[float, ...]
+    sweep_runs: int
+    sweep_scenarios: tuple[str, ...]
+    push_forces: tuple[float, ...]
+    push_runs: int
+    tune_omegas: tuple[float, ...]
+    plant_scenarios: tuple[str, ...] = ()
+    plant_conditions: tuple[str, ...] = ()
+    low_rate: float = 200.0
+    mujoco_scenarios: tuple[str, ...] = ()
+    mujoco_conditions: tuple[str, ...] = ()
+    mujoco_runs: int = 8
+    mujoco_duration: float = 10.0
+    seed: int = 2023
+    tail_window: float = 5.0
+    max_sat_share: float = 0.05
+    knee: float = 0.05
+
+    @classmethod
+    def full(cls) -> SuiteConfig:
+        """200 runs of 20 s per job, every scenario under every condition and on every
+        harder plant, and at 200 Hz; 50 runs per rate and per push force on the circles;
+        8 runs of 10 s per MuJoCo condition on the circles."""
+        return cls(
+            name="full",
+            n_runs=200,
+            duration=20.0,
+            rate_hz=1000.0,
+            scenarios=tuple(SCENARIOS),
+            disturbed_scenarios=tuple(SCENARIOS),
+            sweep_rates=(100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0),
+            sweep_runs=50,
+            sweep_scenarios=("circle1", "circle2"),
+            push_forces=(50.0, 100.0, 130.0, 150.0, 200.0, 300.0),
+            push_runs=50,
+            tune_omegas=tuple(float(w) for w in np.geomspace(0.5, 128.0, 25)),
+            plant_scenarios=tuple(SCENARIOS),
+            plant_conditions=tuple(plant_conditions()),
+            mujoco_scenarios=("circle1", "circle2"),
+            mujoco_conditions=("mj_base", "mj_mu08", "mj_mu05", "mj_lag", "mj_gear", "mj_enc"),
+        )
+
+    def with_runs(self, n: int) -> SuiteConfig:
+        """The same suite with ``n`` Monte Carlo runs per main, 200 Hz and harder-plant
+        job and ``max(4, n // 4)`` per rate and push sweep job (the full suite's ratio);
+        the MuJoCo jobs keep their own count."""
+        if n < 1:
+            raise ValueError(f"runs must be >= 1, got {n}")
+        return replace(self, n_runs=n, sweep_runs=max(4, n // 4), push_runs=max(4, n // 4))
+
+    @classmethod
+    def quick(cls) -> SuiteConfig:
+        """The pipeline check: 20 runs of 6 s, disturbances and the harder plant (all
+        options together) on the Case 1 circle only, two rates and two push forces of 4
+        runs, and 2 MuJoCo runs of 3 s on the Case 1 circle."""
+        return replace(
+            cls.full(),
+            name="quick",
+            n_runs=20,
+            duration=6.0,
+            disturbed_scenarios=("circle1",),
+            sweep_rates=(200.0, 2000.0),
+            sweep_runs=4,
+            sweep_scenarios=("circle1",),
+            push_forces=(100.0, 300.0),
+            push_runs=4,
+            tune_omegas=tuple(float(w) for w in np.geomspace(0.5, 128.0, 9)),
+            plant_scenarios=("circle1",),
+            plant_conditions=("harder",),
+            mujoco_scenarios=("circle1",),
+            mujoco_conditions=("mj_base",),
+            mujoco_runs=2,
+            mujoco_duration=3.0,
+            tail_window=2.0,
+        )
