@@ -39,9 +39,10 @@ from typing import Any
 import numpy as np
 
 import omrctl
+from omrctl.core.defaults import PAPER_XI0
 from omrctl.core.machine import machine_name
-from omrctl.world.plant import Plant
 from omrctl.core.numpy_step import NumpyBank, NumpyController
+from omrctl.world.plant import Plant
 
 ROOT = Path(__file__).resolve().parents[1]
 BANK_SIZES = (1, 4, 16, 64, 256, 1024, 4096)
@@ -187,7 +188,7 @@ def loop_walls(repeats: int) -> dict[str, list[float]]:
                                   rate_hz=1000.0, progress=False)
             assert res.completed
             walls[f"case{case}"].append(res.wall_time)
-        plant = Plant(xi0=(0.1, 0.1, 0.1))
+        plant = Plant(xi0=PAPER_XI0)
         u = [1.0, -0.5, 0.3]
         t0 = time.perf_counter()
         for _ in range(20000):

@@ -42,11 +42,12 @@ from pathlib import Path
 import numpy as np
 
 import omrctl
+from omrctl.core.defaults import PAPER_XI0
 from omrctl.core.machine import machine_name
+from omrctl.loop import Block, Loop
 from omrctl.view._plotting import new_figure, save_figure
 from omrctl.world.plant import Plant
 from omrctl.world.references import Circle
-from omrctl.loop import Block, Loop
 
 ROOT = Path(__file__).resolve().parents[1]
 SERIES = ("theta_a_norm", "theta_b_norm", "max_abs_e", "max_abs_u", "abs_det")
@@ -118,7 +119,7 @@ def run(duration: float, rate_hz: float, case: int) -> dict[str, np.ndarray]:
     wall0 = time.perf_counter()
     # (steps - 1) / rate_hz: samples k = 0 .. steps - 1, one block of per_s per second
     loop = omrctl.loop.run(omrctl.Controller(params), Plant(), Circle(), rate_hz=rate_hz,
-                          duration=(steps - 1) / rate_hz, xi0=(0.1, 0.1, 0.1), observers=[obs],
+                          duration=(steps - 1) / rate_hz, xi0=PAPER_XI0, observers=[obs],
                           block_size=per_s)
     wall = time.perf_counter() - wall0
     log = obs.log

@@ -254,7 +254,7 @@ def test_scheduler_option_without_dask_names_the_extra() -> None:
 def test_a_controller_row_names_its_preset() -> None:
     p = ControllerSpec("x", "x", "core", (("k_s", 2.0),)).core_params(1, 7, 12.0)
     assert p == omrctl.Params.paper(1, seed=7).replace(k_s=2.0, u_max=12.0)
-    PRESETS["test_doubled"] = lambda case, seed: omrctl.Params.paper(case, seed=seed).replace(k_s=4.0)
+    PRESETS["test_doubled"] = lambda case, seed, model: omrctl.Params.paper(case, seed=seed).replace(k_s=4.0)
     try:
         q = ControllerSpec("y", "y", "core", preset="test_doubled").core_params(2, 7, 6.0)
         assert q == omrctl.Params.paper(2, seed=7).replace(k_s=4.0, u_max=6.0)

@@ -73,7 +73,7 @@ def test_the_recovery_guard_brings_a_push_out_of_the_funnel_back() -> None:
 
 T_F = 4.0
 DURATION = 8.0
-PRESETS = {"paper": lambda: omrctl.Params.paper(1), "recommended": lambda: omrctl.Params.recommended(1)}
+PRESETS = faults.PRESETS  # the study's presets, Case 1 (omrctl.core.presets)
 
 
 @functools.cache

@@ -7,7 +7,13 @@ module that needs one imports it from here.
 
 from __future__ import annotations
 
-__all__ = ["PAPER_XI0"]
+__all__ = ["PAPER_XI0", "TAIL_WINDOW", "SWITCH_THRESHOLD"]
 
 PAPER_XI0: tuple[float, float, float] = (0.1, 0.1, 0.1)
 """Initial pose ξ(0) of Section 4's runs, strictly inside the funnel (docs/derivation.md §8)."""
+
+TAIL_WINDOW: float = 5.0
+"""The tail of a run (s): the steady-state error is the largest |e_i| over its last 5 s."""
+
+SWITCH_THRESHOLD: float = 0.5
+"""A sample counts as switched to the sliding-mode term when ϱ exceeds this (32)."""

@@ -61,6 +61,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .._omrctl import PAPER_SEED, ParamError, Params, RobotModel
+from .presets import FILE_PRESETS, FilePreset, preset_params
 
 __all__ = [
     "FORMATS",
@@ -80,11 +81,11 @@ __all__ = [
     "write_params",
 ]
 
-Preset = Literal["paper", "recommended"]
+Preset = FilePreset
 Format = Literal["toml", "json"]
 
-PRESETS: tuple[Preset, ...] = ("paper", "recommended")
-"""The presets a file can start from: :meth:`Params.paper` and :meth:`Params.recommended`."""
+PRESETS: tuple[Preset, ...] = FILE_PRESETS
+"""The presets a file can start from (:data:`omrctl.core.presets.FILE_PRESETS`)."""
 
 FORMATS: tuple[Format, ...] = ("toml", "json")
 
@@ -199,13 +200,11 @@ def _plain(d: Mapping[str, Any]) -> dict[str, Any]:
 def build_params(preset: Preset, case: int, model: RobotModel | None = None, *, seed: int | None = None) -> Params:
     """The preset's parameters: ``Params.recommended(case, model)`` or
     ``Params.paper(case, seed=seed)`` (which takes nothing from ``model``)."""
-    if preset == "recommended":
-        if seed is not None:
-            raise ParamError("`seed` applies to the paper preset only (the recommended preset is not random)")
-        return Params.recommended(case, model if model is not None else RobotModel.paper())
-    if preset == "paper":
-        return Params.paper(case, seed=seed)
-    raise ParamError(f"`preset` must be one of {', '.join(PRESETS)}, got {preset!r}")
+    if preset not in PRESETS:
+        raise ParamError(f"`preset` must be one of {', '.join(PRESETS)}, got {preset!r}")
+    if preset == "recommended" and seed is not None:
+        raise ParamError("`seed` applies to the paper preset only (the recommended preset is not random)")
+    return preset_params(preset, case, seed=seed, model=model)
 
 
 # --------------------------------------------------------------------------- reading

@@ -41,6 +41,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..core._typing import BoolArray, FloatArray
+from ..core.defaults import SWITCH_THRESHOLD, TAIL_WINDOW
 
 __all__ = ["Metrics", "MetricsAccumulator", "RUN_SUMMARIES", "compute_metrics"]
 
@@ -144,8 +145,8 @@ class MetricsAccumulator:
         n: int,
         *,
         t_end: float,
-        tail_window: float = 5.0,
-        switch_threshold: float = 0.5,
+        tail_window: float = TAIL_WINDOW,
+        switch_threshold: float = SWITCH_THRESHOLD,
         event_time: float = math.inf,
         period: float | None = None,
         settle_time: float = 1.0,
@@ -403,8 +404,8 @@ def compute_metrics(
     u: npt.ArrayLike,
     switch: npt.ArrayLike,
     *,
-    tail_window: float = 5.0,
-    switch_threshold: float = 0.5,
+    tail_window: float = TAIL_WINDOW,
+    switch_threshold: float = SWITCH_THRESHOLD,
 ) -> Metrics:
     """Compute :class:`Metrics` from t (n,), e (n, 3), rho (n, 3), u (n, 3), switch (n,).
 

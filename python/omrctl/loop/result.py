@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..core._typing import BoolArray, FloatArray, Vec3Like
+from ..core.defaults import PAPER_XI0, TAIL_WINDOW
 from ..core.progress import Progress
 from ..world.plant import Plant, PlantParams
 from ..world.references import Circle, Reference
@@ -122,7 +123,7 @@ def metrics_of(
     u: FloatArray,
     switch: FloatArray,
     period: float,
-    tail_window: float = 5.0,
+    tail_window: float = TAIL_WINDOW,
 ) -> Metrics:
     """:class:`Metrics` of one recorded run at a fixed ``period``; a run that blew up at
     once (fewer than two samples) gets NaN figures."""
@@ -140,7 +141,7 @@ def simulate(
     *,
     reference: Reference = Circle(),
     plant: Any = None,
-    xi0: Vec3Like = (0.1, 0.1, 0.1),
+    xi0: Vec3Like = PAPER_XI0,
     xi_dot0: Vec3Like = (0.0, 0.0, 0.0),
     duration: float = 20.0,
     rate_hz: float = 1000.0,

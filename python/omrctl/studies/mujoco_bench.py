@@ -53,6 +53,7 @@ def _median_wall(fn: Callable[[], None], repeat: int) -> float:
 def run(duration: float = 20.0, rate_hz: float = 1000.0, repeat: int = 3) -> dict[str, Any]:
     """The three timings (see the module docstring) as a dict."""
     from .._omrctl import Controller, Params
+    from ..core.defaults import PAPER_XI0
     from ..loop import simulate
     from ..world.mujoco import require_mujoco
     from ..world.mujoco.plant import MujocoPlant
@@ -62,7 +63,7 @@ def run(duration: float = 20.0, rate_hz: float = 1000.0, repeat: int = 3) -> dic
 
     steps = round(duration * rate_hz)
     dt = 1.0 / rate_hz
-    xi0 = (0.1, 0.1, 0.1)
+    xi0 = PAPER_XI0
 
     def plant_only() -> None:
         p = MujocoPlant()

@@ -23,6 +23,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .._omrctl import Controller, Params
+from ..core.defaults import PAPER_XI0
 from ..loop import SimResult, simulate
 from ..loop.baselines import PID, PIDGains
 from ..view.animate import animate, symlog_axis
@@ -48,7 +49,7 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-XI0 = (0.1, 0.1, 0.1)
+XI0 = PAPER_XI0
 PATTERNS = 2.0 * np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, -1, 0], [2, -1, -1], [1, 1, 1], [3, -2, 1]], float)
 
 

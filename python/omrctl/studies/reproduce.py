@@ -21,16 +21,17 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._omrctl import Controller, Params, RobotModel
+from .._omrctl import Controller, RobotModel
 from ..core._typing import FloatArray
 from ..core.defaults import PAPER_XI0
+from ..core.presets import preset_params
 from ..loop import SimResult, simulate
 from ..loop.engine import Loop, run
 from ..loop.record import Recorder
@@ -40,7 +41,6 @@ from ..world.references import Circle
 __all__ = [
     "CaseRun",
     "LearningTrace",
-    "PRESETS",
     "run_case",
     "learning_trace",
     "acceptance",
@@ -89,27 +89,6 @@ class CaseRun:
         }
 
 
-def _paper(case: int, seed: int | None) -> Params:
-    return Params.paper(case=case) if seed is None else Params.paper(case=case, seed=seed)
-
-
-def _model_start(case: int, seed: int | None) -> Params:
-    return _paper(case, seed).replace(theta_a_hat_0=RobotModel.paper().theta_a)
-
-
-def _recommended(case: int, seed: int | None) -> Params:
-    return Params.recommended(case)
-
-
-PRESETS: dict[str, Callable[[int, int | None], Params]] = {
-    "paper": _paper,
-    "model start": _model_start,
-    "recommended": _recommended,
-}
-"""The parameter sets ``reproduce`` runs: the paper's law (``seed``: its random initial
-estimates), the paper's law started at the model, and the recommended configuration."""
-
-
 def run_case(
     case: int,
     rate_hz: float = 1000.0,
@@ -121,8 +100,8 @@ def run_case(
     preset: str = "paper",
 ) -> CaseRun:
     """Simulates paper case ``case`` (1 or 2) on the circle with the ``preset`` of
-    :data:`PRESETS` (default the paper's law)."""
-    params = PRESETS[preset](case, seed)
+    :data:`omrctl.core.presets.PRESETS` (default the paper's law)."""
+    params = preset_params(preset, case, seed=seed)
     ctrl = Controller(params, dtype=dtype)
     tag = "" if preset == "paper" else f"{preset}, "
     res = simulate(
@@ -187,9 +166,9 @@ class LearningTrace:
 def learning_trace(
     preset: str, case: int = 1, *, rate_hz: float = 1000.0, duration: float = 20.0, every: float = 0.01
 ) -> LearningTrace:
-    """Runs ``preset`` (:data:`PRESETS`) on the paper's Case ``case`` circle and samples
+    """Runs ``preset`` (:data:`omrctl.core.presets.PRESETS`) on the paper's Case ``case`` circle and samples
     η̂, the true η and B̂'s error every ``every`` seconds."""
-    ctrl = Controller(PRESETS[preset](case, None))
+    ctrl = Controller(preset_params(preset, case))
     plant = Plant()
     model = RobotModel.paper()
     stride = max(1, round(every * rate_hz))

@@ -17,11 +17,12 @@ from typing import Any
 import numpy as np
 
 from .._omrctl import Controller, Params, RobotModel
+from ..core.defaults import PAPER_XI0
 from ..loop import simulate
 from ..world.mujoco.model import ModelOptions, engine_variants
 from ..world.mujoco.plant import MujocoPlant
 
-XI0 = (0.1, 0.1, 0.1)
+XI0 = PAPER_XI0
 
 
 def run_one(params: Params, robot: RobotModel, options: ModelOptions, seconds: float) -> dict[str, Any]:

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..._omrctl import ControllerBank
 from ...core._typing import FloatArray
+from ...core.defaults import PAPER_XI0
 from ...loop import Accumulate, Delayed, Noisy, Recorder, RowNoise, Sensor, SupplyLimit, run
 from ...loop.baselines import ComputedTorqueBank, Funnel, PDGains, PIDBank, PIDGains, RobotModel
 from ...loop.metrics import RUN_SUMMARIES, MetricsAccumulator
@@ -341,8 +342,8 @@ def run_job(job: Job, tick: Callable[[int], None] | None = None) -> JobResult:
     return JobResult(job, runs, time.perf_counter() - t0)
 
 
-TUNE_XI0: tuple[float, float, float] = (0.1, 0.1, 0.1)
-"""Initial pose of the tuning run (the reproduction's, docs/derivation.md §8)."""
+TUNE_XI0: tuple[float, float, float] = PAPER_XI0
+"""Initial pose of the tuning run (the reproduction's, :data:`omrctl.core.defaults.PAPER_XI0`)."""
 
 
 @dataclass(frozen=True)

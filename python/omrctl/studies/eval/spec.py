@@ -14,14 +14,15 @@ limit, noise, delay, and (the ``"plant"`` group) unmodelled dynamics
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
 
-from ..._omrctl import Params, RobotModel
+from ..._omrctl import Params
 from ...core._typing import FloatArray
+from ...core.defaults import TAIL_WINDOW
+from ...core.presets import PRESETS
 from ...loop.baselines import Funnel
 from ...world.plant import Payload, PlantOptions, Slope, WheelFriction
 from ...world.references import Circle, FigureEight, LineWithHeading, Reference
@@ -51,17 +52,6 @@ __all__ = [
 
 Vec3T = tuple[float, float, float]
 
-PRESETS: dict[str, Callable[[int, int], Params]] = {
-    "paper": lambda case, seed: Params.paper(case, seed=seed),
-    # the seed is unused: the recommended preset starts at its prior, not at a random draw
-    "recommended": lambda case, seed: Params.recommended(case, RobotModel.paper()),
-}
-"""Core parameter presets by name: ``preset(case, seed) -> Params``, the seed drawing the
-initial estimates of Monte Carlo run i (``"paper"``: ϑ̂(0) ~ U[0, 0.2)).  ``"recommended"``
-is :meth:`Params.recommended` with Section 4's robot (:meth:`RobotModel.paper`) as the
-nominal model; it ignores the seed, as its estimates start at that model's prior
-(docs/derivation.md §9).  Add one to name it in a :class:`ControllerSpec`."""
-
 INF = math.inf
 
 
@@ -72,7 +62,7 @@ class ControllerSpec:
     Attributes:
         key: short identifier (tables, JSON).
         label: name in the report.
-        kind: ``"core"`` (the Rust controller, ``PRESETS[preset](case, seed).replace(
+        kind: ``"core"`` (the Rust controller, ``PRESETS[preset](case, seed, None).replace(
             **overrides)``), ``"pid"`` or ``"ct"`` (:mod:`omrctl.loop.baselines`).
         overrides: ``Params.replace`` arguments of a core variant.  ``u_max`` is the
             condition's unless overridden.
@@ -99,7 +89,7 @@ class ControllerSpec:
             ) from None
         kw: dict[str, Any] = dict(self.overrides)
         kw.setdefault("u_max", u_max)
-        return preset(case, seed).replace(**kw)
+        return preset(case, seed, None).replace(**kw)
 
 
 _CONSTANT_BASIS = (("fls_position_centres", (0.0,) * 5), ("fls_velocity_centres", (0.0,) * 3))
@@ -441,7 +431,7 @@ class SuiteConfig:
     mujoco_runs: int = 8
     mujoco_duration: float = 10.0
     seed: int = 2023
-    tail_window: float = 5.0
+    tail_window: float = TAIL_WINDOW
     max_sat_share: float = 0.05
     knee: float = 0.05
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..._omrctl import Controller, Params, Snapshot
 from ...core._typing import BoolArray, FloatArray
+from ...core.defaults import PAPER_XI0, TAIL_WINDOW
 from ...loop import Loop, Recorder
 from ...loop import run as run_loop
 from ...world.plant import Plant, PlantParams
@@ -18,8 +19,8 @@ from .hooks import Fault, HoldOnError
 
 __all__ = ["XI0", "Trace", "FreezeAbove", "run", "summarise", "recovered", "identical", "verdict"]
 
-XI0 = (0.1, 0.1, 0.1)
-"""The paper's start, strictly inside the funnel (docs/derivation.md §8)."""
+XI0 = PAPER_XI0
+"""The paper's start (:data:`omrctl.core.defaults.PAPER_XI0`)."""
 
 
 @dataclass
@@ -163,7 +164,7 @@ def run(
     )
 
 
-def summarise(tr: Trace, nominal: Trace, u_max: float, tail: float = 5.0) -> dict[str, Any]:
+def summarise(tr: Trace, nominal: Trace, u_max: float, tail: float = TAIL_WINDOW) -> dict[str, Any]:
     """Peak |e|/rho after t_f, time outside the funnel, time to re-enter it for good, time
     to get back within 2x the nominal tracking error, the saturated share of the first
     2 s, the tail error (last ``tail`` s) against the nominal run's."""
@@ -202,7 +203,7 @@ def summarise(tr: Trace, nominal: Trace, u_max: float, tail: float = 5.0) -> dic
     }
 
 
-def recovered(tr: Trace, s: dict[str, Any], tail: float = 5.0) -> bool:
+def recovered(tr: Trace, s: dict[str, Any], tail: float = TAIL_WINDOW) -> bool:
     """Finite, back inside the funnel for the last ``tail`` s, and a tail error within
     1.5x the nominal run's."""
     return bool(

@@ -21,20 +21,20 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from ..._omrctl import Params
+from ...core.defaults import TAIL_WINDOW
+from ...core.presets import FILE_PRESETS, preset_params
 from .hooks import Reboot, all_faults, service_faults
 from .runs import Trace, identical, recovered, run, summarise, verdict
 
 __all__ = ["HEADER", "PRESETS", "fmt_row", "verdict", "study", "main"]
 
-PRESETS: dict[str, Callable[[], Params]] = {
-    "paper": lambda: Params.paper(1),
-    "recommended": lambda: Params.recommended(1),
-}
-"""The two parameter presets of the study, Case 1."""
+PRESETS: dict[str, Callable[[], Params]] = {name: partial(preset_params, name, 1) for name in FILE_PRESETS}
+"""The presets every fault runs with (Case 1): :data:`omrctl.core.presets.FILE_PRESETS`."""
 
 HEADER = (
     "| fault | peak \\|e\\|/ρ after t_f | time outside funnel [s] | back in funnel "
@@ -57,7 +57,7 @@ def fmt_row(s: dict[str, Any]) -> str:
 def _summary(tr: Trace, nominal: Trace, u_max: float) -> dict[str, Any]:
     s = summarise(tr, nominal, u_max)
     s["recovered"] = recovered(tr, s)
-    s["tail"] = 5.0
+    s["tail"] = TAIL_WINDOW
     s["duration_after"] = float(tr.t[-1] - tr.fault.t_f)
     s["rejected"] = len(tr.errors)
     s["intact"] = tr.intact

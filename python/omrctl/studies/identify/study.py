@@ -30,6 +30,7 @@ import numpy as np
 
 from ..._omrctl import Controller, Params, RobotModel
 from ...core._typing import FloatArray
+from ...core.defaults import PAPER_XI0
 from ...loop import simulate
 from ...loop.log import Log, Playback, SensorSpec, raw_sample
 from ...loop.log.signals import h_rows, signals_of
@@ -190,7 +191,7 @@ def _closed(model: Any, seconds: float, label: str) -> Any:
     sensor = EncoderOdometry(encoders=WheelEncoders(8192), gyro=Gyro(seed=1), position="true")
     ctrl = Controller(Params.recommended(1, model))
     return simulate(
-        ctrl, plant=bank.single(), xi0=(0.1, 0.1, 0.1), duration=seconds, noise=as_noise_model(sensor, bank),
+        ctrl, plant=bank.single(), xi0=PAPER_XI0, duration=seconds, noise=as_noise_model(sensor, bank),
         progress=False, label=label,
     )  # fmt: skip
 
