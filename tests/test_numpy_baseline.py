@@ -16,6 +16,7 @@ one is the benchmark baseline, and this test also cross-checks the core.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -27,12 +28,15 @@ import pytest
 import omrctl
 from omrctl.world.plant import Plant, PlantBank
 from omrctl.world.references import Circle
-from omrctl.core.numpy_step import NumpyBank, NumpyController
+from omrctl.core.numpy_step import NumpyBank, NumpyController, NumpyOutput
 
 ROOT = Path(__file__).resolve().parents[1]
 
-VECS = ("u", "u_a", "u_s", "s", "eps", "e", "rho", "s_hat", "eta_hat")
-SCALARS = ("switch", "det", "dt")
+# the outputs by kind, from the core's output table (the bindings' Output.schema())
+OUTPUTS = omrctl.Output.schema()
+VECS = tuple(name for name, kind, _ in OUTPUTS if kind == "vec3")
+SCALARS = tuple(name for name, kind, _ in OUTPUTS if kind == "scalar")
+FLAGS = tuple(name for name, kind, _ in OUTPUTS if kind == "flag")
 
 
 def rel_err(a: object, b: object) -> float:
@@ -42,9 +46,43 @@ def rel_err(a: object, b: object) -> float:
 
 
 def compare(a: object, b: object) -> float:
-    assert getattr(a, "saturated") == getattr(b, "saturated")
-    assert getattr(a, "funnel_violated") == getattr(b, "funnel_violated")
+    for f in FLAGS:
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
     return max(rel_err(getattr(a, f), getattr(b, f)) for f in VECS + SCALARS)
+
+
+def test_the_numpy_output_has_every_field_of_the_table() -> None:
+    assert [f.name for f in dataclasses.fields(NumpyOutput)] == [name for name, _, _ in OUTPUTS]
+    assert VECS and SCALARS and "gain_capped" in FLAGS
+
+
+@pytest.mark.parametrize("b_max", [8.0, 0.05])
+def test_the_gain_cap_flag_agrees(b_max: float) -> None:
+    # the cap 1/(dt b_max max|G⁻¹|²) of (D4): with the paper preset's b_max = 8 it cuts the
+    # gain on this run from the second step on; with b_max = 0.05 it is 160x looser and never does
+    p = omrctl.Params.paper(1).replace(b_max=b_max)
+    rc, nc = omrctl.Controller(p), NumpyController(p)
+    plant = Plant()
+    plant.reset((0.1, 0.1, 0.1), (0.0, 0.0, 0.0))
+    ref = Circle()
+    capped = []
+    for k in range(300):
+        t = k * 1e-3
+        r = ref(t)
+        a = rc.step(t, plant.xi, plant.xi_dot, *r)
+        assert compare(a, nc.step(t, plant.xi, plant.xi_dot, *r)) < 1e-9
+        capped.append(a.gain_capped)
+        sync(nc, rc.snapshot())
+        plant.advance(a.u.tolist(), 1e-3)
+    assert any(capped) == (b_max > 1.0)
+
+
+def test_a_finite_traction_limit_is_refused() -> None:
+    p = omrctl.Params.recommended(1, omrctl.RobotModel.paper().replace(mu=0.6))
+    with pytest.raises(ValueError, match="f_max"):
+        NumpyController(p)
+    with pytest.raises(ValueError, match="f_max"):
+        NumpyBank(p, 2)
 
 
 def sync(nc: NumpyController, snap: omrctl.Snapshot) -> None:
@@ -122,7 +160,8 @@ def test_numpy_bank_agrees_with_the_rust_bank() -> None:
         a = rb.step(t, plants.xi, plants.xi_dot, *r)
         b = nb.step(t, plants.xi, plants.xi_dot, *r)
         assert a.ok.all() and nb.ok.all()
-        np.testing.assert_array_equal(a.saturated, b.saturated)
+        for f in FLAGS:
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
         worst = max(worst, max(rel_err(getattr(a, f), getattr(b, f)) for f in VECS + SCALARS))
         plants.advance(a.u, 1e-3)
     assert worst < 1e-9, worst

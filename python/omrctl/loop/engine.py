@@ -364,12 +364,14 @@ class _Engine:
         buf.alive[j] = loop.alive
         return ua
 
-    def after_advance(self, t_next: float) -> bool:
-        """Failure of the plant state; parks failed rows; False: the run stops."""
+    def after_advance(self, t_next: float) -> None:
+        """Rows of several: marks the rows whose plant state stopped being finite failed and
+        parks every failed row on the reference; the others go on, so this never stops the
+        run (one row is checked with its next sample, which does)."""
         loop = self.loop
         plant = loop.plant
         if loop.single:
-            return True  # checked with the next sample
+            return
         fin = np.isfinite(plant.xi).all(axis=1) & np.isfinite(plant.xi_dot).all(axis=1)
         badp = loop.alive & ~fin
         if badp.any():
@@ -379,7 +381,37 @@ class _Engine:
             keep = loop.alive[:, None]
             plant.xi = np.where(keep, plant.xi, r1)
             plant.xi_dot = np.where(keep, plant.xi_dot, 0.0)
-        return True
+
+
+def _prepare(controller: Any, plant: Any, xi0: Any, xi_dot0: Any) -> tuple[list[tuple[Any, slice]], bool, Any, int]:
+    """(blocks, single, the plant in the controllers' form, rows), the plant reset to
+    ``(xi0, xi_dot0)`` at t = 0 if ``xi0`` is given."""
+    blocks, single = _blocks_of(controller)
+    if single:
+        if not isinstance(plant.xi, tuple):
+            plant = _OneRow(plant, as_rows=False)
+        rows = 1
+    else:
+        if isinstance(plant.xi, tuple):
+            plant = _OneRow(plant, as_rows=True)
+        rows = int(np.shape(plant.xi)[0])
+        _check_blocks(blocks, rows)
+    if xi0 is not None:
+        if isinstance(plant.xi, tuple):  # the scalar plant takes 3-vectors
+            xi0, xi_dot0 = (np.broadcast_to(np.asarray(v, dtype=np.float64), (3,)).tolist() for v in (xi0, xi_dot0))
+        plant.reset(xi0, xi_dot0, 0.0)
+    return blocks, single, plant, rows
+
+
+def _flush(buf: Block, observers: Sequence[Observer], loop: Loop) -> None:
+    """Hands the filled block to the observers and starts the next."""
+    if buf.m:
+        buf.commit()
+        for ob in observers:
+            ob.update(buf, loop)
+        loop.samples += buf.m
+        buf.k0 += buf.m
+        buf.m = 0
 
 
 def run(
@@ -421,40 +453,16 @@ def run(
         raise ValueError("rate_hz must be positive")
     if not duration > 0.0:
         raise ValueError("duration must be positive")
-    blocks, single = _blocks_of(controller)
-    if single:
-        if not isinstance(plant.xi, tuple):
-            plant = _OneRow(plant, as_rows=False)
-        rows = 1
-    else:
-        if isinstance(plant.xi, tuple):
-            plant = _OneRow(plant, as_rows=True)
-        rows = int(np.shape(plant.xi)[0])
-        _check_blocks(blocks, rows)
-    if xi0 is not None:
-        if isinstance(plant.xi, tuple):  # the scalar plant takes 3-vectors
-            xi0, xi_dot0 = (np.broadcast_to(np.asarray(v, dtype=np.float64), (3,)).tolist() for v in (xi0, xi_dot0))
-        plant.reset(xi0, xi_dot0, 0.0)
+    blocks, single, plant, rows = _prepare(controller, plant, xi0, xi_dot0)
     n = round(duration * rate_hz)
     loop = Loop(plant, blocks, float(rate_hz), n, rows, single)
-    needs: set[str] = set()
-    for ob in observers:
-        needs |= set(ob.outputs)
+    needs: set[str] = set().union(*(ob.outputs for ob in observers))
     buf = Block(max(1, min(block_size, n + 1)), rows, needs)
     buf.plain_u = single and actuator is None
     eng = _Engine(loop, reference, buf, sensor, actuator, stop_on_failure)
     dt = loop.dt
     stride = max(1, n // ticks)
     ticked = 0
-
-    def flush() -> None:
-        if buf.m:
-            buf.commit()
-            for ob in observers:
-                ob.update(buf, loop)
-            loop.samples += buf.m
-            buf.k0 += buf.m
-            buf.m = 0
 
     for k in range(n + 1):
         t = k * dt
@@ -467,14 +475,14 @@ def run(
         if u is None or k == n:
             break
         if buf.m == buf.size:
-            flush()
+            _flush(buf, observers, loop)
         loop.plant.advance(u, dt)
         if not single:
             eng.after_advance(t + dt)
         if tick is not None and (k + 1) % stride == 0:
             tick(stride)
             ticked += stride
-    flush()
+    _flush(buf, observers, loop)
     if tick is not None:
         tick(n + 1 - ticked)
     return loop

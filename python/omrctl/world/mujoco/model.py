@@ -439,17 +439,7 @@ def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptio
     w.add('<flag autoreset="disable"/>')
     w.close("option")
     w.add('<visual><global offwidth="1280" offheight="720"/><quality shadowsize="2048"/></visual>')
-    w.open("<asset>")
-    w.add(
-        '<texture name="grid" type="2d" builtin="checker" rgb1=".82 .84 .86" rgb2=".72 .74 .77" '
-        'width="512" height="512" mark="edge" markrgb=".5 .5 .5"/>'
-    )
-    w.add('<material name="floor" texture="grid" texrepeat="8 8" texuniform="true"/>')
-    w.add('<material name="deck" rgba=".25 .45 .75 .55"/>')
-    w.add('<material name="hub" rgba=".3 .3 .32 1"/>')
-    w.add('<material name="roller" rgba=".12 .12 .12 1"/>')
-    w.add('<material name="payload" rgba=".85 .55 .15 1"/>')
-    w.close("asset")
+    _assets(w)
     w.open("<worldbody>")
     w.add('<light name="sun" pos="0 0 4" dir="0 0 -1" directional="true"/>')
     w.add('<camera name="overview" pos="0 -1.3 2.1" xyaxes="1 0 0 0 0.85 0.527"/>')
@@ -486,6 +476,28 @@ def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptio
         w.close("body")
     w.close("body")
     w.close("worldbody")
+    _actuators(w, a, b, options)
+    w.close("mujoco")
+    return "\n".join(w.lines) + "\n"
+
+
+def _assets(w: _Writer) -> None:
+    """The floor's texture and the materials."""
+    w.open("<asset>")
+    w.add(
+        '<texture name="grid" type="2d" builtin="checker" rgb1=".82 .84 .86" rgb2=".72 .74 .77" '
+        'width="512" height="512" mark="edge" markrgb=".5 .5 .5"/>'
+    )
+    w.add('<material name="floor" texture="grid" texrepeat="8 8" texuniform="true"/>')
+    w.add('<material name="deck" rgba=".25 .45 .75 .55"/>')
+    w.add('<material name="hub" rgba=".3 .3 .32 1"/>')
+    w.add('<material name="roller" rgba=".12 .12 .12 1"/>')
+    w.add('<material name="payload" rgba=".85 .55 .15 1"/>')
+    w.close("asset")
+
+
+def _actuators(w: _Writer, a: list[float], b: list[float], options: ModelOptions) -> None:
+    """One DC motor per wheel from a_i, b_i of (12): motor constant b/a, resistance b/a²."""
     w.open("<actuator>")
     for i in range(3):
         k = b[i] / a[i]
@@ -495,8 +507,6 @@ def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptio
             f'<dcmotor name="motor{i + 1}" joint="wheel{i + 1}" motorconst="{_v(k, k)}" resistance="{_f(res)}"{lag}/>'
         )
     w.close("actuator")
-    w.close("mujoco")
-    return "\n".join(w.lines) + "\n"
 
 
 def _wheel(w: _Writer, i: int, phi: float, l: float, mp: MassProperties, options: ModelOptions) -> None:

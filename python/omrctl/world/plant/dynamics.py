@@ -215,14 +215,10 @@ def build_accel(
             hx, hy, hw = h(x, y, th, vx, vy, w)
             if h_scale != 1.0:
                 hx, hy, hw = h_scale * hx, h_scale * hy, h_scale * hw
-            gx = gx + hx
-            gy = gy + hy
-            gw = gw + hw
+            gx, gy, gw = gx + hx, gy + hy, gw + hw
         if d is not None:
             dx, dy, dw = d(t)
-            gx = gx + dx
-            gy = gy + dy
-            gw = gw + dw
+            gx, gy, gw = gx + dx, gy + dy, gw + dw
         if not payload:
             if slope:
                 gx = gx + mgx
