@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from omrctl.fil.codec import (
+from omrctl.studies.fil.codec import (
     ActuatorFrame,
     CommandFrame,
     DecodeError,
@@ -26,7 +26,7 @@ from omrctl.fil.codec import (
     decode,
     encode,
 )
-from omrctl.fil.wire import Record, read_wire
+from omrctl.studies.fil.wire import Record, read_wire
 
 # Cheshire and Baker's examples (as the COBS literature lists them), delimiter left off
 COBS_VECTORS = [

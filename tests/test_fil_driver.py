@@ -15,7 +15,7 @@ import omrctl.mujoco
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
 import omrctl
-from omrctl.fil.codec import (
+from omrctl.studies.fil.codec import (
     DUTY_FULL,
     ActuatorFrame,
     CommandFrame,
@@ -25,11 +25,11 @@ from omrctl.fil.codec import (
     TickFrame,
     encode,
 )
-from omrctl.fil.driver import FilConfig, FilTrace, robot_model, run_lockstep
-from omrctl.fil.faults import FaultPlan
-from omrctl.fil.loopback import LoopbackDevice, LoopbackLink
-from omrctl.fil.verdict import judge
-from omrctl.fil.wire import Record, WireLog, read_wire
+from omrctl.studies.fil.driver import FilConfig, FilTrace, robot_model, run_lockstep
+from omrctl.studies.fil.faults import FaultPlan
+from omrctl.studies.fil.loopback import LoopbackDevice, LoopbackLink
+from omrctl.studies.fil.verdict import judge
+from omrctl.studies.fil.wire import Record, WireLog, read_wire
 
 
 def loopback(config: FilConfig, **kwargs: object) -> LoopbackLink:

@@ -17,13 +17,13 @@ from pathlib import Path
 
 import pytest
 
-import omrctl.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headless machine)
+import omrctl.world.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headless machine)
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
-from omrctl.fil.cli import main
-from omrctl.fil.codec import ActuatorFrame, FrameReader, encode
-from omrctl.fil.wire import Record, read_wire
+from omrctl.app.fil_cli import main
+from omrctl.studies.fil.codec import ActuatorFrame, FrameReader, encode
+from omrctl.studies.fil.wire import Record, read_wire
 
 ROOT = Path(__file__).resolve().parents[1]
 HOST_BIN = ROOT / "firmware" / "target" / "host"

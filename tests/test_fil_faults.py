@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from omrctl.fil.codec import FrameReader, SensorFrame, encode
-from omrctl.fil.faults import Fate, FaultPlan, Injector
+from omrctl.studies.fil.codec import FrameReader, SensorFrame, encode
+from omrctl.studies.fil.faults import Fate, FaultPlan, Injector
 
 RATE = 1000.0
 

@@ -17,12 +17,12 @@ import omrctl.mujoco
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
 import omrctl
-from omrctl.fil.cli import main
-from omrctl.fil.driver import FilConfig, FilTrace, robot_model, run_lockstep
-from omrctl.fil.faults import Fate, FaultPlan
-from omrctl.fil.loopback import LoopbackDevice, LoopbackLink
-from omrctl.fil.record import run_replay
-from omrctl.fil.verdict import Gap, gaps, judge
+from omrctl.app.fil_cli import main
+from omrctl.studies.fil.driver import FilConfig, FilTrace, robot_model, run_lockstep
+from omrctl.studies.fil.faults import Fate, FaultPlan
+from omrctl.studies.fil.loopback import LoopbackDevice, LoopbackLink
+from omrctl.studies.fil.record import run_replay
+from omrctl.studies.fil.verdict import Gap, gaps, judge
 
 STALL = FilConfig(duration=1.6, faults=FaultPlan(stalls=((0.8, 0.2),)))
 

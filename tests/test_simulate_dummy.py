@@ -102,9 +102,10 @@ def test_tracks_the_paper_circle_and_fills_arrays() -> None:
     assert m.tail_max_abs_e[1] > 1e-5
 
 
-def test_loop_budget_20000_steps() -> None:
+def test_a_paper_length_run_records_every_step() -> None:
+    # the loop's speed is measured by benches/compare_python.py, not asserted here
     res = simulate(ComputedTorquePD(), duration=20.0, rate_hz=1000.0, progress=False)
-    assert res.wall_time < 3.0, res.wall_time
+    assert res.completed and res.n_samples == 20001 and res.wall_time > 0.0
 
 
 def test_recorded_u_is_what_the_plant_received() -> None:

@@ -83,6 +83,15 @@ def _parser() -> argparse.ArgumentParser:
     add_arguments(
         sub.add_parser("animate", help="animate a saved run (SimResult.to_npz), or run a paper case and animate it")
     )
+    from . import fil_cli
+
+    fil_cli.add_arguments(
+        sub.add_parser(
+            "fil",
+            help="firmware in the loop: the firmware's control loop (QEMU or its x86 stand-in) closed through MuJoCo",
+            description=fil_cli.__doc__,
+        )
+    )
     return p
 
 
@@ -188,6 +197,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         except (ValueError, RuntimeError, ImportError, OSError) as exc:
             print(f"omrctl animate: {exc}", file=sys.stderr)
             return 2
+    if args.command == "fil":
+        from .fil_cli import run_command as run_fil
+
+        return run_fil(args)
     parser.print_help()
     return 2
 

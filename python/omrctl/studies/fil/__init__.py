@@ -1,17 +1,17 @@
 """Firmware in the loop, the host side: the firmware's control loop (on QEMU's
 ``mps2-an386`` board, or its x86 stand-in ``omrctl-fil-device``) closed through MuJoCo,
-one frame each way per control period (``omrctl fil``, ``python -m omrctl.fil``,
+one frame each way per control period (``omrctl fil``,
 ``scripts/fil``; docs/fil.md).
 
-* :mod:`omrctl.fil.codec` -- the frames: COBS, CRC-32, the kinds SENSOR, TICK, COMMAND
+* :mod:`omrctl.studies.fil.codec` -- the frames: COBS, CRC-32, the kinds SENSOR, TICK, COMMAND
   (host -> firmware), ACTUATOR, HELLO (firmware -> host);
-* :mod:`omrctl.fil.driver` -- the lockstep loop on MuJoCo through the sensor models;
-* :mod:`omrctl.fil.faults` -- dropped frames, corrupted bytes, stalls, warm and cold resets;
-* :mod:`omrctl.fil.verdict` -- funnel held, watchdog, wire sanity, firmware alive, replay;
-* :mod:`omrctl.fil.record` -- metrics.json, the figures and the GIF, the replay tool;
-* :mod:`omrctl.fil.link` -- the TCP link and the firmware processes;
-* :mod:`omrctl.fil.loopback` -- a Python model of the firmware's loop, for the host's tests;
-* :mod:`omrctl.fil.wire` -- the wire log ``wire.bin`` the replay tool reads.
+* :mod:`omrctl.studies.fil.driver` -- the lockstep loop on MuJoCo through the sensor models;
+* :mod:`omrctl.studies.fil.faults` -- dropped frames, corrupted bytes, stalls, warm and cold resets;
+* :mod:`omrctl.studies.fil.verdict` -- funnel held, watchdog, wire sanity, firmware alive, replay;
+* :mod:`omrctl.studies.fil.record` -- metrics.json, the figures and the GIF, the replay tool;
+* :mod:`omrctl.studies.fil.link` -- the TCP link and the firmware processes;
+* :mod:`omrctl.studies.fil.loopback` -- a Python model of the firmware's loop, for the host's tests;
+* :mod:`omrctl.studies.fil.wire` -- the wire log ``wire.bin`` the replay tool reads.
 
 The link (the layout is fixed; docs/firmware.md has the one full copy): every frame is
 ``COBS(header | body | crc) 0x00``, header ``kind u8, seq u16``, crc CRC-32/IEEE of header
@@ -42,7 +42,6 @@ __all__ = [
     "Verdict",
     "decode",
     "encode",
-    "main",
     "run_lockstep",
 ]
 
@@ -53,8 +52,4 @@ def __getattr__(name: str) -> object:
         from . import driver
 
         return getattr(driver, name)
-    if name == "main":
-        from .cli import main
-
-        return main
-    raise AttributeError(f"module 'omrctl.fil' has no attribute {name!r}")
+    raise AttributeError(f"module 'omrctl.studies.fil' has no attribute {name!r}")

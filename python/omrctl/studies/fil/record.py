@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import _omrctl
-from ..baselines import Funnel
-from ..sim import SimResult, metrics_of
+from ... import _omrctl
+from ...loop import SimResult, metrics_of
+from ...loop.baselines import Funnel
 from .codec import Status
 from .driver import FilConfig, FilTrace
 from .faults import Fate
@@ -185,7 +185,7 @@ def report(trace: FilTrace, config: FilConfig, verdict: Verdict, result: SimResu
 
 
 def _link_figure(trace: FilTrace, path: Path, title: str, dpi: int) -> Path:
-    from .._plotting import new_figure, save_figure
+    from ...view._plotting import new_figure, save_figure
 
     fig = new_figure(7.0, 5.0, what="omrctl fil")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
@@ -220,9 +220,9 @@ def write_outputs(
     progress: bool | None = None,
 ) -> list[Path]:
     """Writes the files of the module docstring into ``out``; returns their paths."""
-    from .. import plots
-    from ..animate import animate
-    from ..plant import PlantParams
+    from ...view import plots
+    from ...view.animate import animate
+    from ...world.plant import PlantParams
 
     out.mkdir(parents=True, exist_ok=True)
     result = to_result(trace, config, label)

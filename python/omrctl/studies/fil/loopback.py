@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .. import _omrctl
+from ... import _omrctl
 from .codec import (
     DUTY_FULL,
     OP_FORGET_SNAPSHOT,
@@ -199,7 +199,7 @@ class LoopbackDevice:
 
 
 class LoopbackLink:
-    """A :class:`~omrctl.fil.link.Link` to a :class:`LoopbackDevice` in this process."""
+    """A :class:`~omrctl.studies.fil.link.Link` to a :class:`LoopbackDevice` in this process."""
 
     name = "loopback"
 

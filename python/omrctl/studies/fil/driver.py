@@ -17,11 +17,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .. import _omrctl
-from ..progress import Progress
-from ..references import Circle, Reference
-from ..reproduce import PAPER_XI0
-from ..sensors import EncoderCounts, PoseFixes, RateGyro
+from ... import _omrctl
+from ...core.defaults import PAPER_XI0
+from ...core.progress import Progress
+from ...world.references import Circle, Reference
+from ...world.sensors import EncoderCounts, PoseFixes, RateGyro
 from .codec import ActuatorFrame, CommandFrame, FrameReader, HelloFrame, SensorFrame, TickFrame, encode
 from .faults import Fate, FaultPlan, Injector
 from .link import Link
@@ -32,7 +32,7 @@ __all__ = ["FilConfig", "FilTrace", "robot_model", "run_lockstep"]
 
 def robot_model() -> _omrctl.RobotModel:
     """The MuJoCo robot of the run: Section 4's robot with the default model's floor mu."""
-    from ..mujoco.model import floor_mu
+    from ...world.mujoco.model import floor_mu
 
     paper = _omrctl.RobotModel.paper()
     return paper.replace(mu=floor_mu(paper))
@@ -197,10 +197,10 @@ def run_lockstep(
 ) -> FilTrace:
     """Runs ``config`` through ``link`` on MuJoCo; returns the trace (never hangs: a
     missing frame ends the run with ``completed`` False and the reason in ``error``)."""
-    from ..mujoco import require_mujoco
+    from ...world.mujoco import require_mujoco
 
     require_mujoco()
-    from ..mujoco.plant import MujocoPlant
+    from ...world.mujoco.plant import MujocoPlant
 
     plant = MujocoPlant(robot_model())
     plant.reset(config.xi0)

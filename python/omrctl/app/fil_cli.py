@@ -1,4 +1,4 @@
-"""``omrctl fil`` (also ``python -m omrctl.fil`` and ``scripts/fil``): one
+"""``omrctl fil`` (also ``scripts/fil``): one
 firmware-in-the-loop run on MuJoCo, recorded into ``--out`` as ``omrctl simulate`` does,
 with a verdict; exit status 0 only if the verdict passed."""
 
@@ -12,10 +12,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .driver import FilConfig, run_lockstep
-from .faults import FaultPlan, ResetKind
-from .link import Link, LinkError, free_port, qemu_argv, start_device
-from .wire import WireLog
+from ..studies.fil.driver import FilConfig, run_lockstep
+from ..studies.fil.faults import FaultPlan, ResetKind
+from ..studies.fil.link import Link, LinkError, free_port, qemu_argv, start_device
+from ..studies.fil.wire import WireLog
 
 __all__ = ["add_arguments", "main", "run_command"]
 
@@ -90,8 +90,8 @@ def open_link(args: argparse.Namespace, config: FilConfig) -> Link:
     """The link of ``--target``."""
     if args.target == "loopback":
         from .. import _omrctl
-        from .driver import robot_model
-        from .loopback import LoopbackDevice, LoopbackLink
+        from ..studies.fil.driver import robot_model
+        from ..studies.fil.loopback import LoopbackDevice, LoopbackLink
 
         est = _omrctl.EstimatorParams(counts_per_rev=config.counts_per_rev)
         dev = LoopbackDevice(
@@ -132,8 +132,8 @@ def _config(args: argparse.Namespace) -> FilConfig:
 
 def run_command(args: argparse.Namespace) -> int:
     """Runs the parsed command; returns the exit status."""
-    from .record import run_replay, write_outputs
-    from .verdict import judge
+    from ..studies.fil.record import run_replay, write_outputs
+    from ..studies.fil.verdict import judge
 
     try:
         config = _config(args)
@@ -163,7 +163,7 @@ def run_command(args: argparse.Namespace) -> int:
     if args.no_figures:
         import json
 
-        from .record import report, to_result
+        from ..studies.fil.record import report, to_result
 
         out.mkdir(parents=True, exist_ok=True)
         doc = report(trace, config, verdict, to_result(trace, config, label))
@@ -194,7 +194,7 @@ def _print(verdict: Any, trace: Any, label: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m omrctl.fil``: parses ``argv`` and runs; returns the exit status."""
+    """``omrctl fil`` on its own: parses ``argv`` and runs; returns the exit status."""
     p = argparse.ArgumentParser(prog="omrctl fil", description=__doc__)
     add_arguments(p)
     args = p.parse_args(list(argv) if argv is not None else None)

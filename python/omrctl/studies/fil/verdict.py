@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .. import _omrctl
-from ..baselines import Funnel
+from ... import _omrctl
+from ...loop.baselines import Funnel
 from .codec import DUTY_FULL
 from .driver import FilTrace
 
