@@ -25,6 +25,8 @@ from omrctl.app.fil_cli import main
 from omrctl.studies.fil.codec import ActuatorFrame, FrameReader, encode
 from omrctl.studies.fil.wire import Record, read_wire
 
+pytestmark = pytest.mark.firmware
+
 ROOT = Path(__file__).resolve().parents[1]
 HOST_BIN = ROOT / "firmware" / "target" / "host"
 
