@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import omrctl.mujoco
+import omrctl.world.mujoco
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 

@@ -1,6 +1,6 @@
 """What a firmware-in-the-loop run leaves in its ``--out`` directory, as ``omrctl
 simulate`` does: ``metrics.json`` (the settings, the verdict, the link counters and the
-figures of merit of :mod:`omrctl.metrics` from MuJoCo's true pose), ``result.npz``,
+figures of merit of :mod:`omrctl.loop.metrics` from MuJoCo's true pose), ``result.npz``,
 ``errors.png``, ``control.png``, ``trajectory.png``, ``link.png`` (the firmware's status
 bits, ``xi_ratio`` and the injected faults) and ``run.gif``; ``wire.bin`` is written by
 the run itself.
@@ -41,7 +41,7 @@ def run_replay(tool: Sequence[str], wire: Path, timeout: float = 600.0) -> tuple
 
 
 def to_result(trace: FilTrace, config: FilConfig, label: str) -> SimResult:
-    """The run as a :class:`~omrctl.sim.SimResult` (for the figures and the animation):
+    """The run as a :class:`~omrctl.loop.SimResult` (for the figures and the animation):
     the true state, the applied voltages and the funnel; the controller's internal
     signals do not cross the link and are NaN (the switch, unknown, is zero)."""
     params = config.params()
