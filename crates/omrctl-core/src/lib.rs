@@ -1,6 +1,9 @@
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![doc = include_str!("../README.md")]
 
+#[macro_use]
+mod table;
+
 pub mod adapt;
 pub mod controller;
 pub mod crc;

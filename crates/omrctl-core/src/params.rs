@@ -45,125 +45,389 @@ pub enum Leak {
     Prior,
 }
 
-/// Prescribed performance, eqs (14)–(21).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FunnelParams<T> {
-    /// ρ_{0,i} (m, m, rad), the bound at the first step, eq (15). Paper: 0.5.
-    pub rho_0: Vector3<T>,
-    /// ρ_{∞,i}, `0 < ρ_∞ < ρ_0`, eq (15). Paper: 0.05 (Case 1), 0.02 (Case 2).
-    pub rho_inf: Vector3<T>,
-    /// α_{0,i} > 0 (1/s), eq (15). Paper: 0.5 (Case 1), 1.0 (Case 2).
-    pub alpha_0: Vector3<T>,
-    /// x_max ∈ (0, 1): `|e_i|/ρ_i` is clamped to it before eq (18), so the transform stays
-    /// finite on or outside the funnel wall (D1). Default 0.999.
-    pub x_max: T,
-    /// `true` (default): the error transformation (16)–(20) enforces the funnel (14).
-    /// `false`: the ablation with a plain sliding surface `s = ė + λ_s e` (`G = I`).
-    pub prescribed_performance: bool,
+/// The table of every parameter field: the one declaration of its type, doc, range and
+/// paper value. The group structs ([`FunnelParams`] … [`InitParams`]), [`Params::paper`],
+/// [`Params::cast`] and [`Params::validate`] are generated from it in this module, and
+/// [`for_each_param!`] hands it (name, kind and doc of each field) to the bindings and
+/// the C interface.
+///
+/// A row is `field: kind = "doc", range r, paper value;`: `kind` gives the field's type
+/// (`scalar` T, `vec3`, `flag` bool, `realisation`, `leak`, `mat6x3`, `mat_nb` NB×3),
+/// `r` a function of [`range`] checked by [`Params::validate`], and `value` the field's
+/// value in [`Params::paper`] (an expression in `case`, the [`PaperCase`]; ϑ̂(0) are then
+/// drawn at random). Cross-field conditions (ρ_∞ < ρ_0, the projection box) are checked
+/// after every row, in `check_cross_fields`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __param_table {
+    ([$($m:tt)*] $args:tt) => {
+        $($m)*! {
+            $args
+            paper(case)
+            groups {
+                /// Prescribed performance, eqs (14)–(21).
+                funnel: FunnelParams {
+                    rho_0: vec3 = "ρ_0 > 0 (m, m, rad), the bound at the first step, eq (15). Paper: 0.5.",
+                        range axes_positive, paper v(0.5);
+                    rho_inf: vec3 = "ρ_∞, 0 < ρ_∞ < ρ_0, the steady-state bound, eq (15). Paper: 0.05 (Case 1), 0.02 (Case 2).",
+                        range axes_positive, paper v(case.funnel().0);
+                    alpha_0: vec3 = "α_0 > 0 (1/s), the decay rate of the bound, eq (15). Paper: 0.5 (Case 1), 1.0 (Case 2).",
+                        range axes_positive, paper v(case.funnel().1);
+                    x_max: scalar = "x_max in (0, 1): |e_i|/ρ_i is clamped to it before eq (18), so the transform stays finite on or outside the funnel wall (D1). Default 0.999.",
+                        range open_unit, paper c(0.999);
+                    prescribed_performance: flag = "True (default): the error transformation (16)-(20) enforces the funnel (14); False: the ablation with a plain sliding surface s = ė + λ_s e (G = I).",
+                        range any, paper true;
+                }
+                /// The control law, eqs (20), (27), (30)–(32), with the sampled-data, voltage,
+                /// boundary-layer and traction deviations D3–D5 and D10.
+                law: LawParams {
+                    lambda_s: scalar = "λ_s > 0 (1/s), slope of the sliding variable s = ε̇ + λ_s ε (eq 20). Paper: 1.",
+                        range positive, paper c(1.0);
+                    k_s: scalar = "k_s > 0 (1/s), feedback gain of (27) and (31). Paper: 1.",
+                        range positive, paper c(1.0);
+                    g_o: scalar = "g_o > 0, the lower bound of (29) that scales the sliding-mode term (31). Paper: 0.1.",
+                        range positive, paper c(0.1);
+                    b_max: scalar = "b_max > 0 (or inf), an upper bound ½‖BH + HᵀBᵀ‖ <= b_max, B = r⁻¹M⁻¹HᵀI_a, that limits the sliding-mode gain so that one sampling interval cannot overshoot (D4); inf gives the paper's gain. Section 4's robot has 6.16; default 8.",
+                        range positive_or_paper_gain, paper c(8.0);
+                    w: scalar = "w > 0, width of the smooth switch (32); the paper's δ = 0.5 is read as w (errata item 7). Default 0.5.",
+                        range positive, paper c(0.5);
+                    boundary_layer: scalar = "φ >= 0, boundary layer replacing s/|s| in (31) by s/max(|s|, φ) (Remark 1, D3); 0 gives the literal sign function. Default 0.05.",
+                        range non_negative, paper c(0.05);
+                    u_max: scalar = "u_max > 0 (V, or inf), wheel-voltage limit applied by uniform scaling (D5); inf disables it. Default 12.",
+                        range positive_or_no_limit, paper c(12.0);
+                    f_max: scalar = "f_max > 0 (N per wheel, or inf), the traction limit (D10): the commanded rim forces f_i = k_i u_i - e_i are scaled, direction kept, so that every |f_i| <= f_max, before the voltage limit; inf disables it. Paper: inf; recommended: the model's grip with a margin (RECOMMENDED_GRIP_MARGIN).",
+                        range positive_or_no_limit, paper c(f64::INFINITY);
+                    rim_gain: vec3 = "k_i = a_i/r > 0 (N/V), the rim force per volt of each motor, (9)-(10) (RobotModel.rim_gain): the traction limit's motor model (D10). Default: Section 4's robot, (4, 6, 8).",
+                        range each_positive, paper RobotModel::<f64>::paper().rim_gain().map(c::<T>);
+                    rim_damping: vec3 = "b_i/r² >= 0 (N s/m), the back-EMF force per rim speed of each motor (RobotModel.rim_damping): the traction limit's motor model (D10). Default: Section 4's robot, (4, 6, 8).",
+                        range each_non_negative, paper RobotModel::<f64>::paper().rim_damping().map(c::<T>);
+                    l: scalar = "l > 0 (m), the centre-to-wheel distance in H (6) and Y_a (23). Paper: 0.4.",
+                        range positive, paper c(0.4);
+                    smooth_switch: flag = "True (default): the smooth switch (30)-(32) blends in the sliding-mode term; False: the ablation u = u_a alone (ϱ ≡ 1), which divides by det(Y_aᵀϑ̂_a).",
+                        range any, paper true;
+                }
+                /// The adaptation, eqs (35)–(37), and its discrete realisation (D7).
+                adapt: AdaptParams {
+                    gamma_1: scalar = "γ_1 > 0, adaptation gain of (37). Paper: 1.",
+                        range positive, paper c(1.0);
+                    gamma_2: scalar = "γ_2 >= 0, weight of the composite (prediction-error) terms of (37); 0 gives the plain Lyapunov update. Paper: 1.",
+                        range non_negative, paper c(1.0);
+                    sigma_1: scalar = "σ_1 >= 0, σ-modification leakage of (37). Paper: 0.1.",
+                        range non_negative, paper c(0.1);
+                    beta: scalar = "β > 1/2, gain of the serial-parallel model (35) (Theorem 1). Default 1.",
+                        range above_half, paper c(1.0);
+                    realisation: realisation = "Discrete realisation of (35) and (37) (D7): \"implicit\" (default) or \"forward_euler\".",
+                        range any, paper Realisation::Implicit;
+                    leak: leak = "Where the σ-modification of ϑ̂_a pulls: \"zero\" (the paper's law) or \"prior\" (D9).",
+                        range any, paper Leak::Zero;
+                }
+                /// The guards of the step: near or outside the funnel wall (D8), and on the
+                /// interval.
+                guard: GuardParams {
+                    recovery: flag = "True (default): freeze the adaptation while some |e_i|/ρ_i >= x_freeze or the last voltage was at u_max, and recover (plain surface, sliding-mode term alone) while some |e_i| >= x_max ρ_i (D8); False: the clamped law throughout.",
+                        range any, paper true;
+                    x_freeze: scalar = "x_freeze in (0, 1]: with recovery, the adaptation is frozen while some |e_i|/ρ_i >= x_freeze. Default 0.9.",
+                        range half_open_unit, paper c(0.9);
+                    dt_max: scalar = "dt_max > 0 (s): a step whose interval exceeds it is rejected (a stalled loop, a clock jump), and the controller keeps its state. Default 1.",
+                        range positive, paper c(1.0);
+                }
+                /// What is known of the robot before it moves (deviation D9): a prior for ϑ_a
+                /// with a projection set, and the known part of η. Zeros and an unbounded set
+                /// give the paper's law.
+                prior: PriorParams {
+                    theta_a_prior: mat6x3 = "ϑ_a,prior (6x3), the nominal input-gain parameters (RobotModel.theta_a); the centre of the σ-modification with leak=\"prior\" (D9). Paper: zero (unused).",
+                        range each_bounded, paper SMatrix::zeros();
+                    theta_a_min: mat6x3 = "Lower corner of the projection box of ϑ̂_a (6x3; -inf: none): after every update each entry is clamped into [theta_a_min, theta_a_max] (D9). Paper: -inf.",
+                        range each_bounded_or_inf, paper SMatrix::repeat(c(f64::NEG_INFINITY));
+                    theta_a_max: mat6x3 = "Upper corner of the projection box of ϑ̂_a (6x3; inf: none) (D9). Paper: inf.",
+                        range each_bounded_or_inf, paper SMatrix::repeat(c(f64::INFINITY));
+                    eta_inv_mass: vec3 = "diag(M⁻¹) of the known damping term η_b = -M⁻¹Hᵀdiag(d)Hξ̇ of η (24), from RobotModel.inv_mass (D9). Paper: zero (no known term; the FLS learns all of η).",
+                        range each_non_negative, paper Vector3::zeros();
+                    eta_rim_damping: vec3 = "d = b_i/r² (N s/m) of the known damping term of η (24), from RobotModel.rim_damping (D9). Paper: zero.",
+                        range each_non_negative, paper Vector3::zeros();
+                }
+                /// The initial estimates.
+                init: InitParams [NB] {
+                    theta_a_hat_0: mat6x3 = "ϑ̂_a(0), shape (6, 3). Paper: randomly generated within [0, 0.2].",
+                        range each_bounded, paper SMatrix::zeros();
+                    theta_b_hat_0: mat_nb = "ϑ̂_b(0), shape (NB, 3). Paper: randomly generated within [0, 0.2].",
+                        range each_bounded, paper SMatrix::zeros();
+                }
+            }
+            fls {
+                fls_position_centres => position.centres: arr5 = "Centres of the five pose memberships (48).",
+                fls_position_widths => position.widths: arr5 = "Widths of the five pose memberships (48).",
+                fls_velocity_centres => velocity.centres: arr3 = "Centres of the three velocity memberships (48).",
+                fls_velocity_widths => velocity.widths: arr3 = "Widths of the three velocity memberships (48).",
+            }
+        }
+    };
 }
 
-/// The control law, eqs (20), (27), (30)–(32), with the sampled-data, voltage and
-/// boundary-layer deviations D3–D5.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LawParams<T> {
-    /// λ_s > 0 (1/s), slope of the sliding variable `s = ε̇ + λ_s ε` (eq 20). Paper: 1.0.
-    pub lambda_s: T,
-    /// k_s > 0 (1/s), feedback gain of (27) and (31). Paper: 1.0.
-    pub k_s: T,
-    /// g_o > 0, the lower bound of (29) that scales the sliding-mode term (31). Paper: 0.1.
-    pub g_o: T,
-    /// b_max > 0, an upper bound `½‖B H + Hᵀ Bᵀ‖ ≤ b_max` with `B = r⁻¹M⁻¹HᵀI_a`; it
-    /// limits the sliding-mode gain so that one sampling interval cannot overshoot (D4);
-    /// `+∞` gives the paper's gain. Section 4's robot has 6.16; default 8.
-    pub b_max: T,
-    /// w > 0, width of the smooth switch (32). The paper's `δ = 0.5` is read as `w`
-    /// (errata item 7). Default 0.5.
-    pub w: T,
-    /// φ ≥ 0, boundary layer replacing `s/|s|` in (31) by `s/max(|s|, φ)` (Remark 1, D3).
-    /// 0 gives the literal sign function. Default 0.05.
-    pub boundary_layer: T,
-    /// u_max > 0 (V), wheel-voltage limit applied by uniform scaling (D5); `+∞` disables
-    /// it. Default 12.
-    pub u_max: T,
-    /// f_max > 0 (N per wheel), the traction limit (D10): the commanded rim forces
-    /// `f_i = k_i u_i − e_i` are scaled, direction kept, so that every `|f_i| ≤ f_max`,
-    /// before the voltage limit. `+∞` disables it. Paper: `+∞`; recommended: the model's
-    /// grip with a margin ([`RECOMMENDED_GRIP_MARGIN`]).
-    pub f_max: T,
-    /// k_i = a_i/r > 0 (N/V), the rim force per volt of each motor, (9)–(10)
-    /// ([`RobotModel::rim_gain`]): the traction limit's motor model. Default: Section 4's
-    /// robot, (4, 6, 8).
-    pub rim_gain: Vector3<T>,
-    /// b_i/r² ≥ 0 (N s/m), the back-EMF force per rim speed of each motor
-    /// ([`RobotModel::rim_damping`]): the traction limit's motor model. Default: Section
-    /// 4's robot, (4, 6, 8).
-    pub rim_damping: Vector3<T>,
-    /// l > 0 (m), the centre-to-wheel distance in `H` (6) and `Y_a` (23). Paper: 0.4.
-    pub l: T,
-    /// `true` (default): the smooth switch (30)–(32) blends in the sliding-mode term.
-    /// `false`: the ablation `u = u_a` alone (ϱ ≡ 1), which divides by det(Y_aᵀϑ̂_a).
-    pub smooth_switch: bool,
+/// The table of every parameter field, for the bindings and the C interface: it calls
+/// `$cb! { ... }` with the groups of [`Params`] (group, its type, then `field: kind =
+/// "doc"` for each field) followed by the fuzzy basis of [`PaperParams`] (`name => path:
+/// kind = "doc"`). Kinds: `scalar`, `vec3`, `flag`, `realisation`, `leak`, `mat6x3`,
+/// `mat_nb`, `arr5`, `arr3`. The rows, with their ranges and paper values, are declared
+/// once, in the module `params`.
+#[macro_export]
+macro_rules! for_each_param {
+    ($cb:ident) => {
+        $crate::__param_table! { [$crate::__param_rows] [$cb] }
+    };
 }
 
-/// The adaptation, eqs (35)–(37), and its discrete realisation (D7).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AdaptParams<T> {
-    /// γ₁ > 0, adaptation gain of (37). Paper: 1.0.
-    pub gamma_1: T,
-    /// γ₂ ≥ 0, weight of the composite (prediction-error) terms of (37); 0 gives the plain
-    /// Lyapunov update. Paper: 1.0.
-    pub gamma_2: T,
-    /// σ₁ ≥ 0, σ-modification leakage of (37). Paper: 0.1.
-    pub sigma_1: T,
-    /// β > 1/2, gain of the serial-parallel model (35) (Theorem 1). Default 1.0.
-    pub beta: T,
-    /// Discrete-time realisation of (35) and (37). Default [`Realisation::Implicit`].
-    pub realisation: Realisation,
-    /// Where the σ-modification of ϑ̂_a pulls. Paper: [`Leak::Zero`].
-    pub leak: Leak,
+/// The rows of the parameter table without their ranges and paper values, handed to
+/// the callback of [`for_each_param!`].
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __param_rows {
+    ([$cb:ident] paper($case:ident)
+     groups { $( $(#[$gdoc:meta])* $group:ident : $gty:ident $([$nb:ident])? {
+         $( $field:ident : $kind:ident = $doc:literal, range $range:ident, paper $paper:expr; )*
+     } )* }
+     fls { $($fls:tt)* }) => {
+        $cb! {
+            groups { $( $group: $gty { $( $field: $kind = $doc, )* }, )* }
+            fls { $($fls)* }
+        }
+    };
 }
 
-/// The guards of the step: near or outside the funnel wall (D8), and on the interval.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GuardParams<T> {
-    /// `true` (default): freeze the adaptation while some `|e_i|/ρ_i ≥ x_freeze` or the last
-    /// voltage was at `u_max`, and recover (plain surface, sliding-mode term alone) while
-    /// some `|e_i| ≥ x_max ρ_i` (D8). `false`: the clamped law throughout.
-    pub recovery: bool,
-    /// x_freeze ∈ (0, 1]: with `recovery`, the adaptation is frozen while some
-    /// `|e_i|/ρ_i ≥ x_freeze`. Default 0.9.
-    pub x_freeze: T,
-    /// dt_max > 0 (s): a step whose interval exceeds it is rejected (a stalled loop, a
-    /// clock jump), and the controller keeps its state. Default 1 s.
-    pub dt_max: T,
+/// A field of `kind` rounded to the scalar `U` (the closure `$s` rounds one scalar).
+macro_rules! param_cast {
+    (scalar, $s:ident, $x:expr) => {
+        $s($x)
+    };
+    (flag, $s:ident, $x:expr) => {
+        $x
+    };
+    (realisation, $s:ident, $x:expr) => {
+        $x
+    };
+    (leak, $s:ident, $x:expr) => {
+        $x
+    };
+    ($matrix:ident, $s:ident, $x:expr) => {
+        $x.cast()
+    };
 }
 
-/// What is known of the robot before it moves (deviation D9): a prior for ϑ_a with a
-/// projection set, and the known part of η. Zeros and an unbounded set give the paper's law.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PriorParams<T> {
-    /// ϑ_a,prior (6×3), the nominal input-gain parameters ([`RobotModel::theta_a`]); the
-    /// centre of the σ-modification when `leak` is [`Leak::Prior`]. Paper: zero (unused).
-    pub theta_a_prior: SMatrix<T, 6, 3>,
-    /// Lower corner of the projection box of ϑ̂_a (6×3): after every update each entry is
-    /// clamped into `[theta_a_min, theta_a_max]`. Paper: −∞ (no projection).
-    pub theta_a_min: SMatrix<T, 6, 3>,
-    /// Upper corner of the projection box of ϑ̂_a. Paper: +∞.
-    pub theta_a_max: SMatrix<T, 6, 3>,
-    /// `diag(M⁻¹)` of the known damping term `η_b = −M⁻¹ Hᵀ diag(d) H ξ̇` of (24), from
-    /// [`RobotModel::inv_mass`]. Paper: zero (no known term; the FLS learns all of η).
-    pub eta_inv_mass: Vector3<T>,
-    /// `d = b_i/r²` (N s/m) of that term, from [`RobotModel::rim_damping`]. Paper: zero.
-    pub eta_rim_damping: Vector3<T>,
-}
+/// The group structs, the paper's values, `cast` and the per-field checks, from the table.
+macro_rules! define_params {
+    ([] paper($case:ident)
+     groups { $( $(#[$gdoc:meta])* $group:ident : $gty:ident $([$nb:ident])? {
+         $( $field:ident : $kind:ident = $doc:literal, range $range:ident, paper $paper:expr; )*
+     } )* }
+     fls { $($fls:tt)* }) => {
+        $(
+            $(#[$gdoc])*
+            pub struct $gty<T $(, const $nb: usize)?> {
+                $(
+                    #[doc = $doc]
+                    pub $field: kind_type!($kind),
+                )*
+            }
 
-/// The initial estimates.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct InitParams<T, const NB: usize> {
-    /// ϑ̂_a(0), 6×3. Paper: "randomly generated within [0, 0.2]".
-    pub theta_a_hat_0: SMatrix<T, 6, 3>,
-    /// ϑ̂_b(0), NB×3. Paper: "randomly generated within [0, 0.2]".
-    pub theta_b_hat_0: SMatrix<T, NB, 3>,
+            plain_data_impls!($gty [$($nb)?] { $($field),* });
+        )*
+
+        impl<T: Real> PaperParams<T> {
+            /// Every field at its paper value (the table's `paper` column).
+            fn paper_values($case: PaperCase) -> Self {
+                Params {
+                    $( $group: $gty { $( $field: $paper, )* }, )*
+                    fls: PerAxisFls::paper(),
+                }
+            }
+        }
+
+        impl<T: Real, F, const NB: usize> Params<T, F, NB> {
+            /// The same parameters in another scalar type (e.g. the `f32` the firmware
+            /// runs), each value rounded to nearest.
+            pub fn cast<U: Real + SupersetOf<T>>(&self) -> Params<U, F::Output, NB>
+            where
+                F: CastFls<U>,
+            {
+                let s = |x: T| -> U { nalgebra::convert_ref(&x) };
+                Params {
+                    $( $group: $gty { $( $field: param_cast!($kind, s, self.$group.$field), )* }, )*
+                    fls: self.fls.cast_fls(),
+                }
+            }
+
+            /// Every field's range (the table's `range` column), in the table's order.
+            fn check_fields(&self) -> Result<(), ParamError> {
+                $( $(
+                    range::$range(
+                        &self.$group.$field,
+                        &range::Name {
+                            field: stringify!($field),
+                            axes: [
+                                concat!(stringify!($field), "[0]"),
+                                concat!(stringify!($field), "[1]"),
+                                concat!(stringify!($field), "[2]"),
+                            ],
+                        },
+                    )?;
+                )* )*
+                Ok(())
+            }
+        }
+    };
+}
+__param_table! { [define_params] [] }
+
+/// Every field is in the table: destructuring a [`PaperParams`] with exactly the table's
+/// fields compiles only if the two agree (the fuzzy basis, declared in its own module, is
+/// checked here; the groups are generated from the table).
+macro_rules! check_table_is_complete {
+    (groups { $($group:ident : $gty:ident { $($field:ident : $kind:ident = $doc:literal),* $(,)? }),* $(,)? }
+     fls { $($fname:ident => $f0:ident . $f1:ident : $fkind:ident = $fdoc:literal),* $(,)? }) => {
+        #[allow(dead_code, clippy::unused_unit)]
+        fn _every_field_is_in_the_table<T: Real>(p: PaperParams<T>) {
+            let Params {
+                $($group: $gty { $($field: _),* },)*
+                fls: PerAxisFls { position: MembershipSet { centres: _, widths: _ }, velocity: MembershipSet { centres: _, widths: _ } },
+            } = p;
+        }
+    };
+}
+for_each_param!(check_table_is_complete);
+
+/// The ranges of the table's `range` column: each checks one field and names it (or the
+/// offending axis) in its error.
+pub(crate) mod range {
+    use super::check;
+    use crate::error::ParamError;
+    use crate::scalar::{c, Real};
+    use nalgebra::{SMatrix, Vector3};
+
+    /// A field's name and the names of its axes (`rho_0[1]`).
+    pub struct Name {
+        /// The field.
+        pub field: &'static str,
+        /// `field[0]`, `field[1]`, `field[2]`.
+        pub axes: [&'static str; 3],
+    }
+
+    /// Every value (a flag, a choice).
+    pub fn any<V>(_: &V, _: &Name) -> Result<(), ParamError> {
+        Ok(())
+    }
+
+    /// In `[1e-6, 1e6]`.
+    pub fn positive<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        check::positive(*x, n.field)
+    }
+
+    /// In `[0, 1e6]`.
+    pub fn non_negative<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        check::non_negative(*x, n.field)
+    }
+
+    /// `> 0`, `+∞` giving the paper's gain.
+    pub fn positive_or_paper_gain<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        if check::gt_zero(*x) {
+            Ok(())
+        } else {
+            Err(ParamError::new(
+                n.field,
+                "must be > 0 (or +inf for the paper's gain)",
+            ))
+        }
+    }
+
+    /// `> 0`, `+∞` for no limit.
+    pub fn positive_or_no_limit<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        if check::gt_zero(*x) {
+            Ok(())
+        } else {
+            Err(ParamError::new(
+                n.field,
+                "must be > 0 (or +inf for no limit)",
+            ))
+        }
+    }
+
+    /// In `(0, 1)`.
+    pub fn open_unit<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        if !x.is_finite() || *x <= T::zero() || *x >= T::one() {
+            Err(ParamError::new(n.field, "must lie in (0, 1)"))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// In `(0, 1]`.
+    pub fn half_open_unit<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        if !x.is_finite() || *x <= T::zero() || *x > T::one() {
+            Err(ParamError::new(n.field, "must lie in (0, 1]"))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Bounded and `> 1/2` (Theorem 1).
+    pub fn above_half<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        check::bounded(*x, n.field)?;
+        if *x <= c(0.5) {
+            Err(ParamError::new(n.field, "must be > 1/2 (Theorem 1)"))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Every axis [`positive`], the error naming the axis.
+    pub fn axes_positive<T: Real>(v: &Vector3<T>, n: &Name) -> Result<(), ParamError> {
+        for (&x, axis) in v.iter().zip(n.axes) {
+            check::positive(x, axis)?;
+        }
+        Ok(())
+    }
+
+    /// Every entry [`positive`].
+    pub fn each_positive<T: Real, const R: usize, const C: usize>(
+        m: &SMatrix<T, R, C>,
+        n: &Name,
+    ) -> Result<(), ParamError> {
+        m.iter().try_for_each(|&x| check::positive(x, n.field))
+    }
+
+    /// Every entry [`non_negative`].
+    pub fn each_non_negative<T: Real, const R: usize, const C: usize>(
+        m: &SMatrix<T, R, C>,
+        n: &Name,
+    ) -> Result<(), ParamError> {
+        m.iter().try_for_each(|&x| check::non_negative(x, n.field))
+    }
+
+    /// Every entry finite and at most 1e6 in magnitude.
+    pub fn each_bounded<T: Real, const R: usize, const C: usize>(
+        m: &SMatrix<T, R, C>,
+        n: &Name,
+    ) -> Result<(), ParamError> {
+        m.iter().try_for_each(|&x| check::bounded(x, n.field))
+    }
+
+    /// Every entry infinite (no bound on that entry) or at most 1e6 in magnitude; not NaN.
+    pub fn each_bounded_or_inf<T: Real, const R: usize, const C: usize>(
+        m: &SMatrix<T, R, C>,
+        n: &Name,
+    ) -> Result<(), ParamError> {
+        for &x in m.iter() {
+            if x.partial_cmp(&x).is_none() {
+                return Err(ParamError::new(n.field, "must not be NaN"));
+            }
+            if x.is_finite() && x.abs() > c(super::PARAM_LIMIT) {
+                return Err(ParamError::new(
+                    n.field,
+                    "must be infinite or at most 1e6 in magnitude",
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Every gain and constant of the controller, grouped by role.
@@ -191,89 +455,6 @@ pub struct Params<T, F, const NB: usize> {
 
 /// Parameters of the paper's default controller (per-axis FLS, 45 rules).
 pub type PaperParams<T> = Params<T, PerAxisFls<T, 5, 3>, 45>;
-
-/// The table of every parameter field: the one declaration the bindings and the C
-/// interface are generated from. It calls `$cb! { ... }` with the groups of [`Params`]
-/// (group, its type, then `field: kind = "doc"` for each field) followed by the fuzzy
-/// basis of [`PaperParams`] (`name => path: kind = "doc"`). Kinds: `scalar`, `vec3`,
-/// `flag`, `realisation`, `leak`, `mat6x3`, `mat_nb`, `arr5`, `arr3`.
-#[macro_export]
-macro_rules! for_each_param {
-    ($cb:ident) => {
-        $cb! {
-            groups {
-                funnel: FunnelParams {
-                    rho_0: vec3 = "ρ_0 (m, m, rad) > 0, the bound at the first step, eq (15).",
-                    rho_inf: vec3 = "ρ_∞, 0 < ρ_∞ < ρ_0, the steady-state bound, eq (15).",
-                    alpha_0: vec3 = "α_0 > 0 (1/s), the decay rate of the bound, eq (15).",
-                    x_max: scalar = "x_max in (0, 1), clamp of |e|/ρ before eq (18) (D1).",
-                    prescribed_performance: flag = "True: the error transformation (16)-(20) enforces the funnel; False: the ablation s = ė + λ_s e.",
-                },
-                law: LawParams {
-                    lambda_s: scalar = "λ_s > 0 (1/s), slope of the sliding variable s = ε̇ + λ_s ε (eq 20).",
-                    k_s: scalar = "k_s > 0 (1/s), feedback gain of (27) and (31).",
-                    g_o: scalar = "g_o > 0, lower bound of (29) scaling the sliding-mode term (31).",
-                    b_max: scalar = "b_max > 0 (or inf), upper bound on the input gain limiting the sliding-mode gain (D4).",
-                    w: scalar = "w > 0, width of the smooth switch (32).",
-                    boundary_layer: scalar = "φ >= 0, boundary layer of the sign function in (31) (D3).",
-                    u_max: scalar = "u_max > 0 (V, or inf), wheel-voltage limit (D5).",
-                    f_max: scalar = "f_max > 0 (N per wheel, or inf), traction limit: the rim forces are scaled so that every |f_i| <= f_max, before the voltage limit (D10).",
-                    rim_gain: vec3 = "a_i/r > 0 (N/V), rim force per volt of each motor: the traction limit's motor model (D10).",
-                    rim_damping: vec3 = "b_i/r^2 >= 0 (N s/m), back-EMF force per rim speed of each motor: the traction limit's motor model (D10).",
-                    l: scalar = "l > 0 (m), centre-to-wheel distance in H (6) and Y_a (23).",
-                    smooth_switch: flag = "True: the smooth switch (30)-(32); False: the ablation u = u_a alone.",
-                },
-                adapt: AdaptParams {
-                    gamma_1: scalar = "γ_1 > 0, adaptation gain of (37).",
-                    gamma_2: scalar = "γ_2 >= 0, weight of the composite terms of (37).",
-                    sigma_1: scalar = "σ_1 >= 0, σ-modification leakage of (37).",
-                    beta: scalar = "β > 1/2, gain of the serial-parallel model (35).",
-                    realisation: realisation = "Discrete realisation of (35) and (37): \"implicit\" or \"forward_euler\" (D7).",
-                    leak: leak = "Where the σ-modification of ϑ_a pulls: \"zero\" (paper) or \"prior\" (D9).",
-                },
-                guard: GuardParams {
-                    recovery: flag = "True: freeze the adaptation near the wall and when saturated, recover outside it (D8).",
-                    x_freeze: scalar = "x_freeze in (0, 1]: with recovery, adaptation is frozen while some |e|/ρ >= x_freeze.",
-                    dt_max: scalar = "dt_max > 0 (s): a step whose interval exceeds it is rejected.",
-                },
-                prior: PriorParams {
-                    theta_a_prior: mat6x3 = "ϑ_a,prior (6x3), the nominal input-gain parameters; the σ-modification centre with leak=\"prior\" (D9).",
-                    theta_a_min: mat6x3 = "Lower corner of the projection box of ϑ_a (6x3; -inf: none) (D9).",
-                    theta_a_max: mat6x3 = "Upper corner of the projection box of ϑ_a (6x3; inf: none) (D9).",
-                    eta_inv_mass: vec3 = "diag(M^-1) of the known damping term of η (24) (D9; zero: none).",
-                    eta_rim_damping: vec3 = "b_i/r^2 (N s/m) of the known damping term of η (24) (D9; zero: none).",
-                },
-                init: InitParams {
-                    theta_a_hat_0: mat6x3 = "ϑ_a(0), shape (6, 3).",
-                    theta_b_hat_0: mat_nb = "ϑ_b(0), shape (NB, 3).",
-                },
-            }
-            fls {
-                fls_position_centres => position.centres: arr5 = "Centres of the five pose memberships (48).",
-                fls_position_widths => position.widths: arr5 = "Widths of the five pose memberships (48).",
-                fls_velocity_centres => velocity.centres: arr3 = "Centres of the three velocity memberships (48).",
-                fls_velocity_widths => velocity.widths: arr3 = "Widths of the three velocity memberships (48).",
-            }
-        }
-    };
-}
-
-/// Every field is in the table: destructuring a [`PaperParams`] with exactly the table's
-/// fields compiles only if the two agree (a field added to a group and not to the table,
-/// or the reverse, is a compile error).
-macro_rules! check_table_is_complete {
-    (groups { $($group:ident : $gty:ident { $($field:ident : $kind:ident = $doc:literal),* $(,)? }),* $(,)? }
-     fls { $($fname:ident => $f0:ident . $f1:ident : $fkind:ident = $fdoc:literal),* $(,)? }) => {
-        #[allow(dead_code, clippy::unused_unit)]
-        fn _every_field_is_in_the_table<T: Real>(p: PaperParams<T>) {
-            let Params {
-                $($group: $gty { $($field: _),* },)*
-                fls: PerAxisFls { position: MembershipSet { centres: _, widths: _ }, velocity: MembershipSet { centres: _, widths: _ } },
-            } = p;
-        }
-    };
-}
-for_each_param!(check_table_is_complete);
 
 /// Field-level checks, shared by [`Params::validate`] and [`RobotModel::validate`].
 pub(crate) mod check {
@@ -344,57 +525,7 @@ impl<T: Real> PaperParams<T> {
     /// with seed [`PAPER_SEED`], and the defaults of `docs/derivation.md` §8 where the
     /// paper is silent. The paper's law: no prior, no projection, σ-leak toward zero.
     pub fn paper(case: PaperCase) -> Self {
-        let (rho_inf, alpha_0) = case.funnel();
-        let v = |x: f64| Vector3::repeat(c::<T>(x));
-        Params {
-            funnel: FunnelParams {
-                rho_0: v(0.5),
-                rho_inf: v(rho_inf),
-                alpha_0: v(alpha_0),
-                x_max: c(0.999),
-                prescribed_performance: true,
-            },
-            law: LawParams {
-                lambda_s: c(1.0),
-                k_s: c(1.0),
-                g_o: c(0.1),
-                b_max: c(8.0),
-                w: c(0.5),
-                boundary_layer: c(0.05),
-                u_max: c(12.0),
-                f_max: c(f64::INFINITY),
-                rim_gain: RobotModel::<f64>::paper().rim_gain().map(c::<T>),
-                rim_damping: RobotModel::<f64>::paper().rim_damping().map(c::<T>),
-                l: c(0.4),
-                smooth_switch: true,
-            },
-            adapt: AdaptParams {
-                gamma_1: c(1.0),
-                gamma_2: c(1.0),
-                sigma_1: c(0.1),
-                beta: c(1.0),
-                realisation: Realisation::Implicit,
-                leak: Leak::Zero,
-            },
-            guard: GuardParams {
-                recovery: true,
-                x_freeze: c(0.9),
-                dt_max: c(1.0),
-            },
-            prior: PriorParams {
-                theta_a_prior: SMatrix::zeros(),
-                theta_a_min: SMatrix::repeat(c(f64::NEG_INFINITY)),
-                theta_a_max: SMatrix::repeat(c(f64::INFINITY)),
-                eta_inv_mass: Vector3::zeros(),
-                eta_rim_damping: Vector3::zeros(),
-            },
-            fls: PerAxisFls::paper(),
-            init: InitParams {
-                theta_a_hat_0: SMatrix::zeros(),
-                theta_b_hat_0: SMatrix::zeros(),
-            },
-        }
-        .with_random_estimates(PAPER_SEED, 0.0, 0.2)
+        Self::paper_values(case).with_random_estimates(PAPER_SEED, 0.0, 0.2)
     }
 
     /// The recommended configuration for `case` on the robot `model` (deviation D9,
@@ -547,63 +678,6 @@ impl<T: Real, F, const NB: usize> Params<T, F, NB> {
         }
         self
     }
-
-    /// The same parameters in another scalar type (e.g. the `f32` the firmware runs), each
-    /// value rounded to nearest.
-    pub fn cast<U: Real + SupersetOf<T>>(&self) -> Params<U, F::Output, NB>
-    where
-        F: CastFls<U>,
-    {
-        let s = |x: T| -> U { nalgebra::convert_ref(&x) };
-        Params {
-            funnel: FunnelParams {
-                rho_0: self.funnel.rho_0.cast(),
-                rho_inf: self.funnel.rho_inf.cast(),
-                alpha_0: self.funnel.alpha_0.cast(),
-                x_max: s(self.funnel.x_max),
-                prescribed_performance: self.funnel.prescribed_performance,
-            },
-            law: LawParams {
-                lambda_s: s(self.law.lambda_s),
-                k_s: s(self.law.k_s),
-                g_o: s(self.law.g_o),
-                b_max: s(self.law.b_max),
-                w: s(self.law.w),
-                boundary_layer: s(self.law.boundary_layer),
-                u_max: s(self.law.u_max),
-                f_max: s(self.law.f_max),
-                rim_gain: self.law.rim_gain.cast(),
-                rim_damping: self.law.rim_damping.cast(),
-                l: s(self.law.l),
-                smooth_switch: self.law.smooth_switch,
-            },
-            adapt: AdaptParams {
-                gamma_1: s(self.adapt.gamma_1),
-                gamma_2: s(self.adapt.gamma_2),
-                sigma_1: s(self.adapt.sigma_1),
-                beta: s(self.adapt.beta),
-                realisation: self.adapt.realisation,
-                leak: self.adapt.leak,
-            },
-            guard: GuardParams {
-                recovery: self.guard.recovery,
-                x_freeze: s(self.guard.x_freeze),
-                dt_max: s(self.guard.dt_max),
-            },
-            prior: PriorParams {
-                theta_a_prior: self.prior.theta_a_prior.cast(),
-                theta_a_min: self.prior.theta_a_min.cast(),
-                theta_a_max: self.prior.theta_a_max.cast(),
-                eta_inv_mass: self.prior.eta_inv_mass.cast(),
-                eta_rim_damping: self.prior.eta_rim_damping.cast(),
-            },
-            fls: self.fls.cast_fls(),
-            init: InitParams {
-                theta_a_hat_0: self.init.theta_a_hat_0.cast(),
-                theta_b_hat_0: self.init.theta_b_hat_0.cast(),
-            },
-        }
-    }
 }
 
 /// A fuzzy basis whose data can be rounded to another scalar (see [`Params::cast`]).
@@ -647,143 +721,50 @@ impl<T: Real, U: Real + SupersetOf<T>, const P: usize, const V: usize> CastFls<U
     }
 }
 
-/// Field names per axis: `[rho_0[i], rho_inf[i], alpha_0[i]]`.
-const AXES: [[&str; 3]; 3] = [
-    ["rho_0[0]", "rho_inf[0]", "alpha_0[0]"],
-    ["rho_0[1]", "rho_inf[1]", "alpha_0[1]"],
-    ["rho_0[2]", "rho_inf[2]", "alpha_0[2]"],
-];
+/// ρ_∞'s names per axis, for the cross-field check ρ_∞ < ρ_0.
+const RHO_INF_AXES: [&str; 3] = ["rho_inf[0]", "rho_inf[1]", "rho_inf[2]"];
+
+/// A 3-vector with every entry `x`.
+fn v<T: Real>(x: f64) -> Vector3<T> {
+    Vector3::repeat(c::<T>(x))
+}
 
 impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Params<T, F, NB> {
-    /// Checks every field; the error names the first offending one.
+    /// Checks every field; the error names the first offending one: every field's range
+    /// in the table's order, then the conditions between fields, then the fuzzy basis.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.validate_funnel()?;
-        self.validate_law()?;
-        self.validate_adapt()?;
-        self.validate_guard()?;
-        self.validate_prior()?;
-        for &x in self.init.theta_a_hat_0.iter() {
-            check::bounded(x, "theta_a_hat_0")?;
+        self.check_fields()?;
+        self.check_cross_fields()?;
+        self.fls.validate()
+    }
+
+    /// ρ_∞ < ρ_0 (15), `theta_a_min <= theta_a_max`, and ϑ̂_a(0) inside that box.
+    fn check_cross_fields(&self) -> Result<(), ParamError> {
+        let f = &self.funnel;
+        for (i, name) in RHO_INF_AXES.into_iter().enumerate() {
+            if f.rho_inf[i] >= f.rho_0[i] {
+                return Err(ParamError::new(name, "must be < rho_0 (eq 15)"));
+            }
         }
-        for &x in self.init.theta_b_hat_0.iter() {
-            check::bounded(x, "theta_b_hat_0")?;
+        let p = &self.prior;
+        if p.theta_a_min
+            .iter()
+            .zip(p.theta_a_max.iter())
+            .any(|(lo, hi)| lo > hi)
+        {
+            return Err(ParamError::new("theta_a_max", "must be >= theta_a_min"));
         }
         let inside = self
             .init
             .theta_a_hat_0
             .iter()
-            .zip(
-                self.prior
-                    .theta_a_min
-                    .iter()
-                    .zip(self.prior.theta_a_max.iter()),
-            )
+            .zip(p.theta_a_min.iter().zip(p.theta_a_max.iter()))
             .all(|(x, (lo, hi))| lo <= x && x <= hi);
         if !inside {
             return Err(ParamError::new(
                 "theta_a_hat_0",
                 "must lie within [theta_a_min, theta_a_max]",
             ));
-        }
-        self.fls.validate()
-    }
-
-    fn validate_funnel(&self) -> Result<(), ParamError> {
-        let f = &self.funnel;
-        for (i, [f_rho_0, f_rho_inf, f_alpha_0]) in AXES.into_iter().enumerate() {
-            check::positive(f.rho_0[i], f_rho_0)?;
-            check::positive(f.rho_inf[i], f_rho_inf)?;
-            check::positive(f.alpha_0[i], f_alpha_0)?;
-            if f.rho_inf[i] >= f.rho_0[i] {
-                return Err(ParamError::new(f_rho_inf, "must be < rho_0 (eq 15)"));
-            }
-        }
-        if !f.x_max.is_finite() || f.x_max <= T::zero() || f.x_max >= T::one() {
-            return Err(ParamError::new("x_max", "must lie in (0, 1)"));
-        }
-        Ok(())
-    }
-
-    fn validate_law(&self) -> Result<(), ParamError> {
-        let l = &self.law;
-        check::positive(l.lambda_s, "lambda_s")?;
-        check::positive(l.k_s, "k_s")?;
-        check::positive(l.g_o, "g_o")?;
-        check::positive(l.w, "w")?;
-        if !check::gt_zero(l.b_max) {
-            return Err(ParamError::new(
-                "b_max",
-                "must be > 0 (or +inf for the paper's gain)",
-            ));
-        }
-        check::non_negative(l.boundary_layer, "boundary_layer")?;
-        if !check::gt_zero(l.u_max) {
-            return Err(ParamError::new(
-                "u_max",
-                "must be > 0 (or +inf for no limit)",
-            ));
-        }
-        if !check::gt_zero(l.f_max) {
-            return Err(ParamError::new(
-                "f_max",
-                "must be > 0 (or +inf for no limit)",
-            ));
-        }
-        for i in 0..3 {
-            check::positive(l.rim_gain[i], "rim_gain")?;
-            check::non_negative(l.rim_damping[i], "rim_damping")?;
-        }
-        check::positive(l.l, "l")
-    }
-
-    fn validate_adapt(&self) -> Result<(), ParamError> {
-        let a = &self.adapt;
-        check::positive(a.gamma_1, "gamma_1")?;
-        check::non_negative(a.gamma_2, "gamma_2")?;
-        check::non_negative(a.sigma_1, "sigma_1")?;
-        check::bounded(a.beta, "beta")?;
-        if a.beta <= c(0.5) {
-            return Err(ParamError::new("beta", "must be > 1/2 (Theorem 1)"));
-        }
-        Ok(())
-    }
-
-    fn validate_guard(&self) -> Result<(), ParamError> {
-        let g = &self.guard;
-        if !g.x_freeze.is_finite() || g.x_freeze <= T::zero() || g.x_freeze > T::one() {
-            return Err(ParamError::new("x_freeze", "must lie in (0, 1]"));
-        }
-        check::positive(g.dt_max, "dt_max")
-    }
-
-    fn validate_prior(&self) -> Result<(), ParamError> {
-        let p = &self.prior;
-        for &x in p.theta_a_prior.iter() {
-            check::bounded(x, "theta_a_prior")?;
-        }
-        for (&lo, &hi) in p.theta_a_min.iter().zip(p.theta_a_max.iter()) {
-            // ±∞ allowed (no projection on that entry); NaN and lo > hi are not.
-            if lo.partial_cmp(&lo).is_none() {
-                return Err(ParamError::new("theta_a_min", "must not be NaN"));
-            }
-            if hi.partial_cmp(&hi).is_none() {
-                return Err(ParamError::new("theta_a_max", "must not be NaN"));
-            }
-            for (x, field) in [(lo, "theta_a_min"), (hi, "theta_a_max")] {
-                if x.is_finite() && x.abs() > c(PARAM_LIMIT) {
-                    return Err(ParamError::new(
-                        field,
-                        "must be infinite or at most 1e6 in magnitude",
-                    ));
-                }
-            }
-            if lo > hi {
-                return Err(ParamError::new("theta_a_max", "must be >= theta_a_min"));
-            }
-        }
-        for i in 0..3 {
-            check::non_negative(p.eta_inv_mass[i], "eta_inv_mass")?;
-            check::non_negative(p.eta_rim_damping[i], "eta_rim_damping")?;
         }
         Ok(())
     }
