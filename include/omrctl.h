@@ -439,32 +439,31 @@ typedef struct {
  */
 typedef struct {
   /**
-   * ϑ̂_a, 6×3, column-major.
+   * ϑ̂_a (6×3), the estimate of the input-gain parameters (23) (ERRATA item 2). Column-major: element (i, j) is `[i + 6 * j]`.
    */
   float theta_a_hat[OMRCTL_THETA_A_LEN];
   /**
-   * ϑ̂_b, 45×3, column-major.
+   * ϑ̂_b (NB×3), the FLS weights approximating η (25). Column-major: element (i, j) is `[i + 45 * j]`.
    */
   float theta_b_hat[OMRCTL_THETA_B_LEN];
   /**
-   * The serial-parallel model state `s_hat`.
+   * ŝ, the state of the serial-parallel model (35).
    */
   float s_hat[3];
   /**
-   * The voltage applied since the last step (what `omrctl_last_u` returns).
+   * The voltage applied since the last step (held until the next): what to keep applying when a sample is rejected (last_u).
    */
   float u_prev[3];
   /**
-   * Its adaptive share.
+   * Its adaptive share κ λ ϱ u_a (κ the voltage-limit scale, λ the traction limit's force scale).
    */
   float q_u_a_prev[3];
   /**
-   * The funnel clock (s): the sum of the accepted intervals since the first step,
-   * held once `rho` has reached `rho_inf` to machine precision, so it cannot run out.
+   * The funnel clock (s): the sum of the accepted intervals since the first step, held once ρ has reached ρ_∞ to machine precision, so it cannot run out (D2).
    */
   float elapsed;
   /**
-   * Accepted steps since initialisation or reset.
+   * Accepted steps since construction or reset.
    */
   uint64_t steps;
 } omrctl_state;

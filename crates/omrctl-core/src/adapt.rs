@@ -33,16 +33,7 @@ pub enum Realisation {
     Implicit,
 }
 
-/// The estimates that the adaptation integrates.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimates<T, const NB: usize> {
-    /// `ϑ̂_a` (6×3), estimate of the input-gain parameters (ERRATA item 2).
-    pub theta_a_hat: SMatrix<T, 6, 3>,
-    /// `ϑ̂_b` (NB×3), the FLS weights approximating η (eq 25).
-    pub theta_b_hat: SMatrix<T, NB, 3>,
-    /// `ŝ`, the state of the serial-parallel model (35).
-    pub s_hat: Vector3<T>,
-}
+pub use crate::state::Estimates;
 
 /// Gains and sets the adaptation uses.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,7 +1,7 @@
 //! The controller: validated [`Params`] kept apart from the runtime [`State`], and the
 //! control step of Algorithm 1 (lines 6–9).
 
-use crate::adapt::{self, AdaptGains, Estimates, RankOne, Signals};
+use crate::adapt::{self, AdaptGains, RankOne, Signals};
 use crate::error::{ParamError, StepError};
 use crate::fls::{FuzzyBasis, Grid};
 use crate::funnel::{self, Funnel, Transformed};
@@ -9,6 +9,7 @@ use crate::kinematics::{h_from, WheelAngles, YaT};
 use crate::law;
 use crate::params::{Leak, Params};
 use crate::scalar::{c, half_max, mul3, tr_mul3, Real};
+pub use crate::state::{Estimates, State};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// One step's measurements and reference.
@@ -165,26 +166,6 @@ mod zero_sum {
     pub fn flag<T>(_: &bool, _: &mut T) {}
 }
 
-/// The controller's runtime state: a plain `Copy` value that can be read, stored and
-/// restored (warm start after a reboot; restoring gives a bitwise-equal continuation).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct State<T, const NB: usize> {
-    /// The adapted estimates ϑ̂_a, ϑ̂_b and the SPM state ŝ.
-    pub est: Estimates<T, NB>,
-    /// The voltage applied since the last step (held until the next): what to keep
-    /// applying when a sample is rejected ([`Controller::last_u`]).
-    pub u_prev: Vector3<T>,
-    /// Its adaptive share `κ λ ϱ u_a` (κ the voltage-limit scale, λ the traction limit's
-    /// force scale).
-    pub q_u_a_prev: Vector3<T>,
-    /// The funnel clock: time since the first step (s), the sum of the accepted
-    /// intervals, held once ρ has reached ρ_∞ to machine precision, so it cannot run out
-    /// (D2).
-    pub elapsed: T,
-    /// Accepted steps since construction or reset.
-    pub steps: u64,
-}
-
 impl<T: Real, const NB: usize> State<T, NB> {
     fn initial<F>(p: &Params<T, F, NB>) -> Self {
         State {
@@ -198,41 +179,6 @@ impl<T: Real, const NB: usize> State<T, NB> {
             elapsed: T::zero(),
             steps: 0,
         }
-    }
-
-    /// CRC-32 of every value (as the little-endian bits of its exact `f64` value, in the
-    /// order ϑ̂_a, ϑ̂_b, ŝ column-major, then u_prev, q_u_a_prev, elapsed) and of `steps`:
-    /// stored beside a snapshot, it detects a state corrupted in storage, which may well
-    /// be finite and so pass [`Controller::restore`]'s validation. The same state gives the
-    /// same checksum in f32 and on every target.
-    pub fn checksum(&self) -> u32 {
-        let mut crc = crate::crc::Crc32::new();
-        let mut add = |s: &[T]| {
-            for x in s {
-                let v: f64 = x.to_subset().unwrap_or(f64::NAN);
-                crc.update(&v.to_bits().to_le_bytes());
-            }
-        };
-        add(self.est.theta_a_hat.as_slice());
-        add(self.est.theta_b_hat.as_slice());
-        add(self.est.s_hat.as_slice());
-        add(self.u_prev.as_slice());
-        add(self.q_u_a_prev.as_slice());
-        add(&[self.elapsed]);
-        crc.update(&self.steps.to_le_bytes());
-        crc.finish()
-    }
-
-    /// Every value finite. Folds without stopping early, so the compiler can vectorise
-    /// it (the short-circuiting form cost 15 % of a step).
-    fn is_finite(&self) -> bool {
-        let all = |s: &[T]| s.iter().fold(true, |ok, x| ok & x.is_finite());
-        all(self.est.theta_a_hat.as_slice())
-            & all(self.est.theta_b_hat.as_slice())
-            & all(self.est.s_hat.as_slice())
-            & all(self.u_prev.as_slice())
-            & all(self.q_u_a_prev.as_slice())
-            & self.elapsed.is_finite()
     }
 }
 

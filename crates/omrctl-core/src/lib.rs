@@ -17,6 +17,7 @@ pub mod model;
 pub mod params;
 pub mod rng;
 pub mod scalar;
+pub mod state;
 
 pub use adapt::{Estimates, Realisation};
 pub use controller::{Controller, Input, Output, PaperController, State, TickClock};

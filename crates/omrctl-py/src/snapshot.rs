@@ -3,26 +3,13 @@
 //! from a dict of numpy arrays. A snapshot keeps the dtype of the controller it came from,
 //! so restoring it continues bit for bit.
 
-use crate::convert::{integer, mat_from_py, mat_to_py, real, vec_from_py, vec_to_py};
+use crate::convert::{integer, real};
 use crate::scalar::{Dtype, PaperState, Scalar, Timed, NB};
-use numpy::{PyArray1, PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use omrctl_core::Estimates;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-
-/// The keys of `Snapshot.to_dict()`, in order.
-pub const SNAPSHOT_KEYS: [&str; 9] = [
-    "theta_a_hat",
-    "theta_b_hat",
-    "s_hat",
-    "u_prev",
-    "q_u_a_prev",
-    "elapsed",
-    "t_prev",
-    "steps",
-    "checksum",
-];
 
 /// A state of either dtype.
 #[derive(Clone, Copy, Debug)]
@@ -44,48 +31,11 @@ pub struct PySnapshot {
     pub(crate) t_prev: f64,
 }
 
-/// Every value of the state with its name, widened to f64, in [`SNAPSHOT_KEYS`] order
-/// (matrices row by row). `steps` is left out.
-fn values<T: Scalar>(s: &PaperState<T>) -> Vec<(String, f64)> {
-    let mut out = Vec::with_capacity(6 * 3 + NB * 3 + 11);
-    let e = &s.est;
-    for i in 0..6 {
-        for j in 0..3 {
-            if let Some(x) = e.theta_a_hat.get((i, j)) {
-                out.push((format!("theta_a_hat[{i}, {j}]"), x.widen()));
-            }
-        }
-    }
-    for i in 0..NB {
-        for j in 0..3 {
-            if let Some(x) = e.theta_b_hat.get((i, j)) {
-                out.push((format!("theta_b_hat[{i}, {j}]"), x.widen()));
-            }
-        }
-    }
-    for (name, v) in [
-        ("s_hat", e.s_hat),
-        ("u_prev", s.u_prev),
-        ("q_u_a_prev", s.q_u_a_prev),
-    ] {
-        for (i, x) in v.iter().enumerate() {
-            out.push((format!("{name}[{i}]"), x.widen()));
-        }
-    }
-    out.push(("elapsed".into(), s.elapsed.widen()));
-    out
-}
-
 fn first_non_finite<T: Scalar>(s: &PaperState<T>) -> Option<String> {
     values(s)
         .into_iter()
         .find(|(_, v)| !v.is_finite())
         .map(|(n, _)| n)
-}
-
-fn scalar_to_py<'py, T: Scalar>(py: Python<'py>, x: T) -> PyResult<Bound<'py, PyAny>> {
-    // Indexing a numpy array yields a numpy scalar of its dtype (np.float64 / np.float32).
-    PyArray1::from_slice(py, &[x]).into_any().get_item(0)
 }
 
 /// The snapshot's CRC-32: of the core state's checksum and of `t_prev`'s bits. A corrupted
@@ -98,71 +48,201 @@ fn checksum_of(state: u32, t_prev: f64) -> u32 {
     crc.finish()
 }
 
-fn to_dict<'py, T: Scalar>(
-    py: Python<'py>,
-    s: &PaperState<T>,
-    t_prev: f64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("theta_a_hat", mat_to_py(py, &s.est.theta_a_hat))?;
-    d.set_item("theta_b_hat", mat_to_py(py, &s.est.theta_b_hat))?;
-    d.set_item("s_hat", vec_to_py(py, &s.est.s_hat))?;
-    d.set_item("u_prev", vec_to_py(py, &s.u_prev))?;
-    d.set_item("q_u_a_prev", vec_to_py(py, &s.q_u_a_prev))?;
-    d.set_item("elapsed", scalar_to_py(py, s.elapsed)?)?;
-    d.set_item("t_prev", t_prev)?;
-    d.set_item("steps", s.steps)?;
-    d.set_item("checksum", checksum_of(s.checksum(), t_prev))?;
-    Ok(d)
+/// How each kind of state field (the `kind` column of `omrctl_core::for_each_state!`)
+/// crosses the boundary: its values by name (widened to f64), its Python object, its
+/// value read back, and its value in another scalar type.
+mod kinds {
+    use crate::scalar::Scalar;
+
+    fn mat_values<T: Scalar, const R: usize, const C: usize>(
+        name: &str,
+        m: &nalgebra::SMatrix<T, R, C>,
+        out: &mut Vec<(String, f64)>,
+    ) {
+        for i in 0..R {
+            for j in 0..C {
+                if let Some(x) = m.get((i, j)) {
+                    out.push((format!("{name}[{i}, {j}]"), x.widen()));
+                }
+            }
+        }
+    }
+
+    macro_rules! matrix_kind {
+        ($kind:ident) => {
+            pub mod $kind {
+                use super::mat_values;
+                use crate::convert::{mat_from_py, mat_to_py};
+                use crate::scalar::Scalar;
+                use omrctl_core::Real;
+                use pyo3::prelude::*;
+                pub fn values<T: Scalar, const R: usize>(
+                    name: &str,
+                    m: &nalgebra::SMatrix<T, R, 3>,
+                    out: &mut Vec<(String, f64)>,
+                ) {
+                    mat_values(name, m, out);
+                }
+                pub fn to_py<'py, T: Scalar, const R: usize>(
+                    py: Python<'py>,
+                    m: &nalgebra::SMatrix<T, R, 3>,
+                ) -> PyResult<Bound<'py, PyAny>> {
+                    Ok(mat_to_py(py, m).into_any())
+                }
+                pub fn from_py<T: Scalar, const R: usize>(
+                    obj: &Bound<'_, PyAny>,
+                    what: &str,
+                ) -> PyResult<nalgebra::SMatrix<T, R, 3>> {
+                    mat_from_py(obj, what)
+                }
+                pub fn map<A: Real, B: Real, const R: usize>(
+                    m: &nalgebra::SMatrix<A, R, 3>,
+                    f: impl Fn(A) -> B,
+                ) -> nalgebra::SMatrix<B, R, 3> {
+                    m.map(f)
+                }
+            }
+        };
+    }
+    matrix_kind!(mat6x3);
+    matrix_kind!(mat_nb);
+
+    pub mod vec3 {
+        use crate::convert::{vec_from_py, vec_to_py};
+        use crate::scalar::Scalar;
+        use nalgebra::Vector3;
+        use omrctl_core::Real;
+        use pyo3::prelude::*;
+        pub fn values<T: Scalar>(name: &str, v: &Vector3<T>, out: &mut Vec<(String, f64)>) {
+            for (i, x) in v.iter().enumerate() {
+                out.push((format!("{name}[{i}]"), x.widen()));
+            }
+        }
+        pub fn to_py<'py, T: Scalar>(
+            py: Python<'py>,
+            v: &Vector3<T>,
+        ) -> PyResult<Bound<'py, PyAny>> {
+            Ok(vec_to_py(py, v).into_any())
+        }
+        pub fn from_py<T: Scalar>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vector3<T>> {
+            vec_from_py(obj, what, false)
+        }
+        pub fn map<A: Real, B: Real>(v: &Vector3<A>, f: impl Fn(A) -> B) -> Vector3<B> {
+            v.map(f)
+        }
+    }
+
+    pub mod scalar {
+        use crate::convert::real;
+        use crate::scalar::Scalar;
+        use numpy::PyArray1;
+        use pyo3::prelude::*;
+        pub fn values<T: Scalar>(name: &str, x: &T, out: &mut Vec<(String, f64)>) {
+            out.push((name.into(), x.widen()));
+        }
+        pub fn to_py<'py, T: Scalar>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, PyAny>> {
+            // Indexing a numpy array yields a numpy scalar of its dtype (np.float64 / np.float32).
+            PyArray1::from_slice(py, &[*x]).into_any().get_item(0)
+        }
+        pub fn from_py<T: Scalar>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+            Ok(T::narrow(real(obj, what)?))
+        }
+        pub fn map<A, B>(x: &A, f: impl Fn(A) -> B) -> B
+        where
+            A: Copy,
+        {
+            f(*x)
+        }
+    }
+
+    pub mod count {
+        use crate::convert::integer;
+        use pyo3::prelude::*;
+        pub fn to_py<'py>(py: Python<'py>, n: &u64) -> PyResult<Bound<'py, PyAny>> {
+            Ok(n.into_pyobject(py)?.into_any())
+        }
+        pub fn from_py(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
+            integer(obj, what, u64::MAX)
+        }
+    }
 }
 
-fn from_dict<T: Scalar>(d: &Bound<'_, PyDict>) -> PyResult<PaperState<T>> {
-    let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
-        d.get_item(k)?
-            .ok_or_else(|| PyValueError::new_err(format!("snapshot is missing `{k}`")))
+/// The snapshot's keys and conversions, from the core's state table.
+macro_rules! py_state {
+    (est { $($e:ident : $ekind:ident = $edoc:literal),* $(,)? }
+     held { $($h:ident : $hkind:ident = $hdoc:literal),* $(,)? }
+     count { $($n:ident : $nkind:ident = $ndoc:literal),* $(,)? }) => {
+        /// The keys of `Snapshot.to_dict()`, in order: the state's values, the time of the
+        /// last step `t_prev`, the counter, and the checksum.
+        pub const SNAPSHOT_KEYS: &[&str] = &[
+            $(stringify!($e),)* $(stringify!($h),)* "t_prev", $(stringify!($n),)* "checksum"
+        ];
+
+        /// `(key, kind, doc)` of every key of `Snapshot.to_dict()`, in order.
+        pub const SNAPSHOT_TABLE: &[(&str, &str, &str)] = &[
+            $((stringify!($e), stringify!($ekind), $edoc),)*
+            $((stringify!($h), stringify!($hkind), $hdoc),)*
+            ("t_prev", "time", "The time t of the last step (float64), the reference from which the next step's interval is measured."),
+            $((stringify!($n), stringify!($nkind), $ndoc),)*
+            ("checksum", "crc", "CRC-32 of the state's values and t_prev; from_dict refuses a snapshot whose contents do not match it."),
+        ];
+
+        /// Every value of the state with its name, widened to f64, in [`SNAPSHOT_KEYS`]
+        /// order (matrices row by row). The counter is left out.
+        fn values<T: Scalar>(s: &PaperState<T>) -> Vec<(String, f64)> {
+            let mut out = Vec::with_capacity(6 * 3 + NB * 3 + 10);
+            $( kinds::$ekind::values(stringify!($e), &s.est.$e, &mut out); )*
+            $( kinds::$hkind::values(stringify!($h), &s.$h, &mut out); )*
+            out
+        }
+
+        fn to_dict<'py, T: Scalar>(
+            py: Python<'py>,
+            s: &PaperState<T>,
+            t_prev: f64,
+        ) -> PyResult<Bound<'py, PyDict>> {
+            let d = PyDict::new(py);
+            $( d.set_item(stringify!($e), kinds::$ekind::to_py(py, &s.est.$e)?)?; )*
+            $( d.set_item(stringify!($h), kinds::$hkind::to_py(py, &s.$h)?)?; )*
+            d.set_item("t_prev", t_prev)?;
+            $( d.set_item(stringify!($n), kinds::$nkind::to_py(py, &s.$n)?)?; )*
+            d.set_item("checksum", checksum_of(s.checksum(), t_prev))?;
+            Ok(d)
+        }
+
+        fn from_dict<T: Scalar>(d: &Bound<'_, PyDict>) -> PyResult<PaperState<T>> {
+            let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+                d.get_item(k)?
+                    .ok_or_else(|| PyValueError::new_err(format!("snapshot is missing `{k}`")))
+            };
+            let what = |k: &str| format!("snapshot `{k}`");
+            Ok(PaperState {
+                est: Estimates {
+                    $( $e: kinds::$ekind::from_py(&get(stringify!($e))?, &what(stringify!($e)))?, )*
+                },
+                $( $h: kinds::$hkind::from_py(&get(stringify!($h))?, &what(stringify!($h)))?, )*
+                $( $n: kinds::$nkind::from_py(&get(stringify!($n))?, &what(stringify!($n)))?, )*
+            })
+        }
+
+        /// `s` with every value mapped by `f` (a widening or a rounding).
+        fn map_state<A: Scalar, B: Scalar>(s: &PaperState<A>, f: impl Fn(A) -> B + Copy) -> PaperState<B> {
+            PaperState {
+                est: Estimates { $( $e: kinds::$ekind::map(&s.est.$e, f), )* },
+                $( $h: kinds::$hkind::map(&s.$h, f), )*
+                $( $n: s.$n, )*
+            }
+        }
     };
-    let what = |k: &str| format!("snapshot `{k}`");
-    Ok(PaperState {
-        est: Estimates {
-            theta_a_hat: mat_from_py(&get("theta_a_hat")?, &what("theta_a_hat"))?,
-            theta_b_hat: mat_from_py(&get("theta_b_hat")?, &what("theta_b_hat"))?,
-            s_hat: vec_from_py(&get("s_hat")?, &what("s_hat"), false)?,
-        },
-        u_prev: vec_from_py(&get("u_prev")?, &what("u_prev"), false)?,
-        q_u_a_prev: vec_from_py(&get("q_u_a_prev")?, &what("q_u_a_prev"), false)?,
-        elapsed: T::narrow(real(&get("elapsed")?, &what("elapsed"))?),
-        steps: integer(&get("steps")?, &what("steps"), u64::MAX)?,
-    })
 }
+omrctl_core::for_each_state!(py_state);
 
 fn widen_state(s: &PaperState<f32>) -> PaperState<f64> {
-    let g = f64::from;
-    PaperState {
-        est: Estimates {
-            theta_a_hat: s.est.theta_a_hat.map(g),
-            theta_b_hat: s.est.theta_b_hat.map(g),
-            s_hat: s.est.s_hat.map(g),
-        },
-        u_prev: s.u_prev.map(g),
-        q_u_a_prev: s.q_u_a_prev.map(g),
-        elapsed: g(s.elapsed),
-        steps: s.steps,
-    }
+    map_state(s, f64::from)
 }
 
 fn narrow_state(s: &PaperState<f64>) -> PaperState<f32> {
-    let f = |x: f64| x as f32;
-    PaperState {
-        est: Estimates {
-            theta_a_hat: s.est.theta_a_hat.map(f),
-            theta_b_hat: s.est.theta_b_hat.map(f),
-            s_hat: s.est.s_hat.map(f),
-        },
-        u_prev: s.u_prev.map(f),
-        q_u_a_prev: s.q_u_a_prev.map(f),
-        elapsed: f(s.elapsed),
-        steps: s.steps,
-    }
+    map_state(s, |x: f64| x as f32)
 }
 
 impl PySnapshot {
@@ -332,6 +412,14 @@ impl PySnapshot {
             }
         }
         Ok(snap)
+    }
+
+    /// `(key, kind, description)` of every key of `to_dict()`, in order: the state's
+    /// values from the core's table (`for_each_state!`), then `t_prev`, `steps` and
+    /// `checksum`.
+    #[staticmethod]
+    fn schema() -> Vec<(&'static str, &'static str, &'static str)> {
+        SNAPSHOT_TABLE.to_vec()
     }
 
     /// This snapshot in `dtype`: exact from float32 to float64, rounded the other way.

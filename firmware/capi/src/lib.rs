@@ -25,13 +25,15 @@ mod estimator;
 mod estimator_gen;
 mod ffi;
 mod params;
+mod state;
 
 pub use estimator::*;
 pub use ffi::*;
 pub use params::omrctl_params;
+pub use state::omrctl_state;
 
 use core::mem::{align_of, size_of, MaybeUninit};
-use nalgebra::{SMatrix, Vector3};
+use nalgebra::Vector3;
 use omrctl_core::{
     Estimates, Input, Output, PaperCase, PaperParams, Params, RobotModel, StepError, TickClock,
 };
@@ -185,32 +187,6 @@ pub struct omrctl_output {
     pub funnel_violated: bool,
     /// The sampled-data cap `b_max` limited the sliding-mode gain of (31) (deviation D4).
     pub gain_capped: bool,
-}
-
-/// A controller's whole runtime state, as plain data: store it (e.g. in flash before a
-/// reboot) and hand it to `omrctl_restore` for a bitwise-equal continuation. Matrices are
-/// column-major: `theta_a_hat[i + 6 * j]` is ϑ̂_a(i, j), `theta_b_hat[i + 45 * j]` is
-/// ϑ̂_b(i, j). Only meaningful for a controller with the same parameters. The tick
-/// counter's reference is not part of it (after a reboot the counter restarts):
-/// `omrctl_restore` takes the counter's value now.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct omrctl_state {
-    /// ϑ̂_a, 6×3, column-major.
-    pub theta_a_hat: [f32; OMRCTL_THETA_A_LEN],
-    /// ϑ̂_b, 45×3, column-major.
-    pub theta_b_hat: [f32; OMRCTL_THETA_B_LEN],
-    /// The serial-parallel model state `s_hat`.
-    pub s_hat: [f32; 3],
-    /// The voltage applied since the last step (what `omrctl_last_u` returns).
-    pub u_prev: [f32; 3],
-    /// Its adaptive share.
-    pub q_u_a_prev: [f32; 3],
-    /// The funnel clock (s): the sum of the accepted intervals since the first step,
-    /// held once `rho` has reached `rho_inf` to machine precision, so it cannot run out.
-    pub elapsed: f32,
-    /// Accepted steps since initialisation or reset.
-    pub steps: u64,
 }
 
 /// The robot's physical constants (eqs 9–12), for `omrctl_params_recommended`. Doubles,
@@ -693,35 +669,70 @@ mod out_kind {
     }
 }
 
-fn from_state(s: &CtrlState) -> omrctl_state {
-    let mut out = omrctl_state {
-        theta_a_hat: [0.0; OMRCTL_THETA_A_LEN],
-        theta_b_hat: [0.0; OMRCTL_THETA_B_LEN],
-        s_hat: a3(&s.est.s_hat),
-        u_prev: a3(&s.u_prev),
-        q_u_a_prev: a3(&s.q_u_a_prev),
-        elapsed: s.elapsed,
-        steps: s.steps,
-    };
-    // nalgebra's storage is column-major, as the header documents.
-    out.theta_a_hat
-        .copy_from_slice(s.est.theta_a_hat.as_slice());
-    out.theta_b_hat
-        .copy_from_slice(s.est.theta_b_hat.as_slice());
-    out
-}
+/// The conversions between the core's state and `omrctl_state`, from the core's state
+/// table (`omrctl_core::for_each_state!`), exhaustive both ways.
+macro_rules! c_state {
+    (est { $($e:ident : $ekind:ident = $edoc:literal),* $(,)? }
+     held { $($h:ident : $hkind:ident = $hdoc:literal),* $(,)? }
+     count { $($n:ident : $nkind:ident = $ndoc:literal),* $(,)? }) => {
+        fn from_state(s: &CtrlState) -> omrctl_state {
+            omrctl_state {
+                $( $e: state_kind::$ekind::to_c(&s.est.$e), )*
+                $( $h: state_kind::$hkind::to_c(&s.$h), )*
+                $( $n: s.$n, )*
+            }
+        }
 
-fn to_state(s: &omrctl_state) -> CtrlState {
-    CtrlState {
-        est: Estimates {
-            theta_a_hat: SMatrix::from_column_slice(&s.theta_a_hat),
-            theta_b_hat: SMatrix::from_column_slice(&s.theta_b_hat),
-            s_hat: v3(s.s_hat),
-        },
-        u_prev: v3(s.u_prev),
-        q_u_a_prev: v3(s.q_u_a_prev),
-        elapsed: s.elapsed,
-        steps: s.steps,
+        fn to_state(s: &omrctl_state) -> CtrlState {
+            CtrlState {
+                est: Estimates { $( $e: state_kind::$ekind::from_c(&s.$e), )* },
+                $( $h: state_kind::$hkind::from_c(&s.$h), )*
+                $( $n: s.$n, )*
+            }
+        }
+    };
+}
+omrctl_core::for_each_state!(c_state);
+
+/// Each state kind to and from its C value (matrices column-major, as nalgebra stores
+/// them and the header documents).
+mod state_kind {
+    macro_rules! matrix {
+        ($kind:ident, $rows:expr, $len:ident) => {
+            pub mod $kind {
+                use crate::$len;
+                use nalgebra::SMatrix;
+                pub fn to_c(m: &SMatrix<f32, { $rows }, 3>) -> [f32; $len] {
+                    let mut a = [0.0; $len];
+                    a.copy_from_slice(m.as_slice());
+                    a
+                }
+                pub fn from_c(a: &[f32; $len]) -> SMatrix<f32, { $rows }, 3> {
+                    SMatrix::from_column_slice(a)
+                }
+            }
+        };
+    }
+    matrix!(mat6x3, 6, OMRCTL_THETA_A_LEN);
+    matrix!(mat_nb, omrctl_fw_ctl::NB, OMRCTL_THETA_B_LEN);
+
+    pub mod vec3 {
+        use crate::{a3, v3, Vector3};
+        pub fn to_c(v: &Vector3<f32>) -> [f32; 3] {
+            a3(v)
+        }
+        pub fn from_c(a: &[f32; 3]) -> Vector3<f32> {
+            v3(*a)
+        }
+    }
+
+    pub mod scalar {
+        pub fn to_c(x: &f32) -> f32 {
+            *x
+        }
+        pub fn from_c(x: &f32) -> f32 {
+            *x
+        }
     }
 }
 

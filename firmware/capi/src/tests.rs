@@ -197,6 +197,48 @@ fn params_rs() -> String {
     s + "}\n"
 }
 
+macro_rules! state_table {
+    (est { $($e:ident : $ekind:ident = $edoc:literal),* $(,)? }
+     held { $($h:ident : $hkind:ident = $hdoc:literal),* $(,)? }
+     count { $($n:ident : $nkind:ident = $ndoc:literal),* $(,)? }) => {
+        const STATE_TABLE: &[(&str, &str, &str)] = &[
+            $((stringify!($e), stringify!($ekind), $edoc),)*
+            $((stringify!($h), stringify!($hkind), $hdoc),)*
+            $((stringify!($n), stringify!($nkind), $ndoc),)*
+        ];
+    };
+}
+omrctl_core::for_each_state!(state_table);
+
+/// `state.rs` as the core's state table makes it.
+fn state_rs() -> String {
+    let mut s = String::from(
+        "//! `omrctl_state`, generated from the core's state table (`omrctl_core::for_each_state!`)\n\
+         //! by the test `generated_sources_are_up_to_date`: `scripts/codegen` rewrites this file\n\
+         //! and then include/omrctl.h. Do not edit.\n\
+         \n\
+         use super::{OMRCTL_THETA_A_LEN, OMRCTL_THETA_B_LEN};\n\
+         \n\
+         /// A controller's whole runtime state, as plain data: store it (e.g. in flash before a\n\
+         /// reboot) and hand it to `omrctl_restore` for a bitwise-equal continuation. Matrices are\n\
+         /// column-major: `theta_a_hat[i + 6 * j]` is ϑ̂_a(i, j), `theta_b_hat[i + 45 * j]` is\n\
+         /// ϑ̂_b(i, j). Only meaningful for a controller with the same parameters. The tick\n\
+         /// counter's reference is not part of it (after a reboot the counter restarts):\n\
+         /// `omrctl_restore` takes the counter's value now.\n\
+         #[repr(C)]\n\
+         #[derive(Clone, Copy, Debug, PartialEq)]\n\
+         pub struct omrctl_state {\n",
+    );
+    for (name, kind, doc) in STATE_TABLE {
+        let (ty, note) = match *kind {
+            "count" => ("u64", ""),
+            k => c_kind(k),
+        };
+        s += &format!("    /// {doc}{note}\n    pub {name}: {ty},\n");
+    }
+    s + "}\n"
+}
+
 macro_rules! est_param_table {
     ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
         const EST_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc)),*];
@@ -270,10 +312,18 @@ fn generated_sources_are_up_to_date() {
     let params = params_rs();
     let est_path = dir.join("src/estimator_gen.rs");
     let est = estimator_gen_rs();
+    let state_path = dir.join("src/state.rs");
+    let state = state_rs();
     if bless {
         std::fs::write(&params_path, &params).unwrap();
         std::fs::write(&est_path, &est).unwrap();
+        std::fs::write(&state_path, &state).unwrap();
     }
+    assert!(
+        std::fs::read_to_string(&state_path).unwrap_or_default() == state,
+        "firmware/capi/src/state.rs is out of date with the core's state table: regenerate \
+         it (and include/omrctl.h) with scripts/codegen"
+    );
     assert!(
         std::fs::read_to_string(&est_path).unwrap_or_default() == est,
         "firmware/capi/src/estimator_gen.rs is out of date with the estimator's tables: \
