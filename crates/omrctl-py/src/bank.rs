@@ -9,8 +9,9 @@ use crate::convert::{
 use crate::errors::{exclusive, param_error, shared, StepError};
 use crate::kinds;
 use crate::params::PyParams;
-use crate::scalar::{Dtype, Scalar, Timed};
+use crate::scalar::{Dtype, Scalar};
 use crate::snapshot::PySnapshot;
+use crate::timed::Timed;
 use nalgebra::Vector3;
 use numpy::ndarray::{ArrayView2, Ix2, Ix3};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};

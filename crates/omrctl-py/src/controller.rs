@@ -4,8 +4,9 @@ use crate::convert::{borrow_error, f64_array, real_input, vec3, vec_to_py};
 use crate::errors::{exclusive, param_error, shared, step_error};
 use crate::kinds;
 use crate::params::PyParams;
-use crate::scalar::{AnyController, Dtype, Scalar};
+use crate::scalar::Dtype;
 use crate::snapshot::PySnapshot;
+use crate::timed::AnyController;
 use numpy::ndarray::{Ix1, Ix2};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
 use omrctl_core::{Input, Output, PaperParams};
@@ -205,11 +206,6 @@ macro_rules! py_output {
         /// `(field, kind, doc)` of every `Output` field, as the core's table declares them.
         pub const OUTPUT_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc)),*];
 
-        /// A `T` output widened to `f64` (exact).
-        pub fn widen_output<T: Scalar>(o: &Output<T>) -> Output<f64> {
-            Output { $($field: widen::$kind(o.$field)),* }
-        }
-
         /// Floats per output in the flat layout of `step_into`: every field in table
         /// order, vectors as 3 floats, flags as 0.0/1.0.
         pub const OUTPUT_SIZE: usize = 0 $(+ flat::$kind::LEN)*;
@@ -318,21 +314,6 @@ mod flat {
                 *o = if *x { 1.0 } else { 0.0 };
             }
         }
-    }
-}
-
-/// Widening of each output kind to `f64`.
-mod widen {
-    use crate::scalar::Scalar;
-    use nalgebra::Vector3;
-    pub fn vec3<T: Scalar>(v: Vector3<T>) -> Vector3<f64> {
-        v.map(T::widen)
-    }
-    pub fn scalar<T: Scalar>(x: T) -> f64 {
-        x.widen()
-    }
-    pub fn flag(x: bool) -> bool {
-        x
     }
 }
 

@@ -12,6 +12,11 @@
 //!
 //! Every controller runs on `f64` or `f32` ([`scalar::Dtype`]); the Python side always
 //! sees `float64` numbers except in a `float32` snapshot, which keeps its own bits.
+//!
+//! The modules depend one way, each only on those below it: [`errors`], [`scalar`],
+//! [`convert`], [`kinds`], [`model`], [`params`], [`estimator`], [`timed`] (a controller
+//! with the Python-side clock), [`snapshot`], [`controller`], [`bank`]
+//! (`tests/test_binding_layers.py` checks it).
 
 // No Rust panic may cross into Python: no unwrap/expect, no panicking macro, no slice
 // index that can fail (tests/test_bank_limits.py checks that these stay denied).
@@ -35,6 +40,7 @@ pub mod model;
 pub mod params;
 pub mod scalar;
 pub mod snapshot;
+pub mod timed;
 
 use pyo3::prelude::*;
 

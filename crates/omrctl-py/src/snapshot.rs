@@ -4,22 +4,13 @@
 //! so restoring it continues bit for bit.
 
 use crate::convert::{integer, real};
-use crate::scalar::{Dtype, PaperState, Scalar, Timed, NB};
+use crate::scalar::{AnyState, Dtype, PaperState, Scalar, NB};
+use crate::timed::{AnyController, Timed};
 use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use omrctl_core::Estimates;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-
-/// A state of either dtype.
-#[derive(Clone, Copy, Debug)]
-#[allow(clippy::large_enum_variant)] // one per Python object: the padding is immaterial
-pub enum AnyState {
-    /// `f64`.
-    F64(PaperState<f64>),
-    /// `f32`.
-    F32(PaperState<f32>),
-}
 
 /// A copy of a controller's runtime state: the estimates ϑ̂_a (6×3), ϑ̂_b (45×3), the SPM
 /// state ŝ, the held voltage and its adaptive share, the funnel clock `elapsed`, the time
@@ -489,5 +480,35 @@ impl PySnapshot {
             self.steps(),
             self.t_prev
         )
+    }
+}
+
+impl<T: Scalar> Timed<T> {
+    /// The state and the clock.
+    pub fn snapshot(&self) -> PySnapshot {
+        PySnapshot::of(self)
+    }
+
+    /// Restores `snap` (see [`PySnapshot::restore_into`]).
+    pub fn restore(&mut self, snap: &PySnapshot) -> PyResult<()> {
+        snap.restore_into(self)
+    }
+}
+
+impl AnyController {
+    /// A copy of the state.
+    pub fn snapshot(&self) -> PySnapshot {
+        match self {
+            AnyController::F64(c) => c.snapshot(),
+            AnyController::F32(c) => c.snapshot(),
+        }
+    }
+
+    /// Restores `snap` (see [`PySnapshot::restore_into`]).
+    pub fn restore(&mut self, snap: &PySnapshot) -> PyResult<()> {
+        match self {
+            AnyController::F64(c) => c.restore(snap),
+            AnyController::F32(c) => c.restore(snap),
+        }
     }
 }
