@@ -193,8 +193,40 @@ pub struct Run {
     pub final_det: f64,
     /// The smallest `ρ_∞` of the parameters.
     pub min_rho_inf: f64,
-    /// ∫ |e_i| dt summed over the axes (left Riemann sum).
+    /// ∫ |e_i| dt summed over the axes, by the trapezoidal rule over the samples, as
+    /// `omrctl.metrics` integrates it ([`Integrals`]).
     pub iae: f64,
+    /// ∫ |u|² dt, the control energy (V² s), by the left Riemann sum over the samples
+    /// (each held voltage over the interval after it), as `omrctl.metrics`.
+    pub energy: f64,
+}
+
+/// The integrals of a sampled run, with the conventions of `omrctl.metrics`: sample k at
+/// `t_k`, `dt_k = t_k − t_{k−1}` the interval before it. The error is integrated by the
+/// trapezoidal rule, the held voltage by the left Riemann sum; each sum runs in sample
+/// order with the same operations as the Python accumulator, so equal samples give equal
+/// bits in both languages.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Integrals {
+    /// `|e|` and `u` of the previous sample.
+    prev: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// ∫ Σ_i |e_i| dt.
+    pub iae: f64,
+    /// ∫ |u|² dt.
+    pub energy: f64,
+}
+
+impl Integrals {
+    /// Adds sample k: its error `e`, its voltage `u`, and `dt_k` (ignored for the first).
+    pub fn add(&mut self, e: &Vector3<f64>, u: &Vector3<f64>, dt: f64) {
+        let abs_e = e.abs();
+        if let Some((pe, pu)) = self.prev {
+            let trap = abs_e + pe;
+            self.iae += (trap[0] + trap[1] + trap[2]) * (0.5 * dt);
+            self.energy += (pu[0] * pu[0] + pu[1] * pu[1] + pu[2] * pu[2]) * dt;
+        }
+        self.prev = Some((abs_e, *u));
+    }
 }
 
 /// One accepted step as the loop saw it: the time, the true plant state and the output.
@@ -279,7 +311,9 @@ impl Scenario {
             final_det: 0.0,
             min_rho_inf,
             iae: 0.0,
+            energy: 0.0,
         };
+        let mut integrals = Integrals::default();
         let (mut t, mut dt) = (0.0, 0.0);
         for _ in 0..n {
             let r = (self.reference)(t);
@@ -313,8 +347,8 @@ impl Scenario {
                     ctrl.last_u().map(to_f64)
                 }
             };
+            integrals.add(&(xi - r.0), &u, dt);
             dt = period * (1.0 + self.jitter * rng.uniform(-1.0, 1.0));
-            run.iae += (xi - r.0).abs().sum() * dt;
             self.plant
                 .advance(&mut xi, &mut xd, &u, &(self.force)(t), dt);
             t += dt;
@@ -323,6 +357,8 @@ impl Scenario {
                 break;
             }
         }
+        run.iae = integrals.iae;
+        run.energy = integrals.energy;
         run
     }
 
