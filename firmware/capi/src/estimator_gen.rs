@@ -1,6 +1,6 @@
 //! `omrctl_estimator_params` and `omrctl_estimator_output`, generated from the core's
-//! tables (`for_each_estimator_param!`, `for_each_estimator_output!`) by the test
-//! `generated_sources_are_up_to_date` (`OMRCTL_BLESS=1`, see params.rs). Do not edit.
+//! tables (`for_each_estimator_param!`, `for_each_estimator_output!`) by `sources.rs`
+//! (`scripts/codegen`). Do not edit.
 
 /// Every parameter of the estimator, named as in Rust and Python. Fill it with
 /// `omrctl_estimator_params_default`, change what you need, then call

@@ -25,6 +25,8 @@ mod estimator;
 mod estimator_gen;
 mod ffi;
 mod params;
+#[cfg(test)]
+mod sources;
 mod state;
 
 pub use estimator::*;
@@ -219,17 +221,6 @@ pub struct omrctl_model {
 /// the reciprocal of the smallest a positive one may have): the core's `PARAM_LIMIT`.
 pub const OMRCTL_PARAM_LIMIT: f64 = 1e6;
 const _: () = assert!(OMRCTL_PARAM_LIMIT == omrctl_core::params::PARAM_LIMIT);
-
-/// The C-only fields of `omrctl_params` (not in the core's table): `(name, Rust type,
-/// doc)`. `params.rs` is generated from the table and this list.
-#[cfg(test)]
-pub(crate) const C_ONLY_PARAMS: &[(&str, &str, &str)] = &[(
-    "tick_period_s",
-    "f32",
-    "Seconds per tick of `omrctl_input.ticks` (e.g. 1e-6 for a 1 MHz timer), > 0 and <= dt_max. \
-     Not a paper parameter: `omrctl_params_paper` and `omrctl_params_recommended` leave it 0, \
-     which `omrctl_init_params` rejects until it is set.",
-)];
 
 // ---------------------------------------------------------------------------------------
 // The parameters: conversions generated from the core's table.

@@ -1,6 +1,6 @@
 //! `omrctl_params`, generated from the core's parameter table (`omrctl_core::for_each_param!`)
-//! and `C_ONLY_PARAMS` by the test `generated_sources_are_up_to_date`:
-//! `scripts/codegen` rewrites this file and then include/omrctl.h. Do not edit.
+//! and `C_ONLY_PARAMS` by `sources.rs`: `scripts/codegen` rewrites this file and then
+//! include/omrctl.h. Do not edit.
 
 use super::{OMRCTL_THETA_A_LEN, OMRCTL_THETA_B_LEN};
 

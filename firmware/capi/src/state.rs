@@ -1,6 +1,6 @@
 //! `omrctl_state`, generated from the core's state table (`omrctl_core::for_each_state!`)
-//! by the test `generated_sources_are_up_to_date`: `scripts/codegen` rewrites this file
-//! and then include/omrctl.h. Do not edit.
+//! by `sources.rs`: `scripts/codegen` rewrites this file and then include/omrctl.h.
+//! Do not edit.
 
 use super::{OMRCTL_THETA_A_LEN, OMRCTL_THETA_B_LEN};
 

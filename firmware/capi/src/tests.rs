@@ -143,150 +143,6 @@ fn snap(c: &omrctl_controller) -> omrctl_state {
 // ---------------------------------------------------------------------------------------
 // Generated sources: params.rs from the table, include/omrctl.h from the sources.
 
-/// The Rust type and the C-specific note of each kind of the table.
-fn c_kind(kind: &str) -> (&'static str, &'static str) {
-    match kind {
-        "scalar" => ("f32", ""),
-        "vec3" => ("[f32; 3]", ""),
-        "flag" => ("bool", ""),
-        "realisation" => (
-            "u32",
-            " C: `OMRCTL_REALISATION_IMPLICIT` or `OMRCTL_REALISATION_FORWARD_EULER`.",
-        ),
-        "leak" => ("u32", " C: `OMRCTL_LEAK_ZERO` or `OMRCTL_LEAK_PRIOR`."),
-        "mat6x3" => (
-            "[f32; OMRCTL_THETA_A_LEN]",
-            " Column-major: element (i, j) is `[i + 6 * j]`.",
-        ),
-        "mat_nb" => (
-            "[f32; OMRCTL_THETA_B_LEN]",
-            " Column-major: element (i, j) is `[i + 45 * j]`.",
-        ),
-        "arr5" => ("[f32; 5]", ""),
-        "arr3" => ("[f32; 3]", ""),
-        k => panic!(
-            "kind `{k}` of the core's table has no C form: add it here and to ctl's codec::kinds"
-        ),
-    }
-}
-
-/// `params.rs` as the table and `C_ONLY_PARAMS` make it.
-fn params_rs() -> String {
-    let mut s = String::from(
-        "//! `omrctl_params`, generated from the core's parameter table (`omrctl_core::for_each_param!`)\n\
-         //! and `C_ONLY_PARAMS` by the test `generated_sources_are_up_to_date`:\n\
-         //! `scripts/codegen` rewrites this file and then include/omrctl.h. Do not edit.\n\
-         \n\
-         use super::{OMRCTL_THETA_A_LEN, OMRCTL_THETA_B_LEN};\n\
-         \n\
-         /// Every parameter of the controller, named as in Rust and Python (the fields of the\n\
-         /// core's `Params`, its groups flattened), and the C-only `tick_period_s`. Fill it with\n\
-         /// `omrctl_params_paper` or `omrctl_params_recommended`, change what you need, set\n\
-         /// `tick_period_s`, then call `omrctl_init_params`, which validates every field.\n\
-         #[repr(C)]\n\
-         #[derive(Clone, Copy, Debug, PartialEq)]\n\
-         pub struct omrctl_params {\n",
-    );
-    for (name, kind, doc) in TABLE {
-        let (ty, note) = c_kind(kind);
-        s += &format!("    /// {doc}{note}\n    pub {name}: {ty},\n");
-    }
-    for (name, ty, doc) in C_ONLY_PARAMS {
-        s += &format!("    /// {doc}\n    pub {name}: {ty},\n");
-    }
-    s + "}\n"
-}
-
-macro_rules! state_table {
-    (est { $($e:ident : $ekind:ident = $edoc:literal),* $(,)? }
-     held { $($h:ident : $hkind:ident = $hdoc:literal),* $(,)? }
-     count { $($n:ident : $nkind:ident = $ndoc:literal),* $(,)? }) => {
-        const STATE_TABLE: &[(&str, &str, &str)] = &[
-            $((stringify!($e), stringify!($ekind), $edoc),)*
-            $((stringify!($h), stringify!($hkind), $hdoc),)*
-            $((stringify!($n), stringify!($nkind), $ndoc),)*
-        ];
-    };
-}
-omrctl_core::for_each_state!(state_table);
-
-/// `state.rs` as the core's state table makes it.
-fn state_rs() -> String {
-    let mut s = String::from(
-        "//! `omrctl_state`, generated from the core's state table (`omrctl_core::for_each_state!`)\n\
-         //! by the test `generated_sources_are_up_to_date`: `scripts/codegen` rewrites this file\n\
-         //! and then include/omrctl.h. Do not edit.\n\
-         \n\
-         use super::{OMRCTL_THETA_A_LEN, OMRCTL_THETA_B_LEN};\n\
-         \n\
-         /// A controller's whole runtime state, as plain data: store it (e.g. in flash before a\n\
-         /// reboot) and hand it to `omrctl_restore` for a bitwise-equal continuation. Matrices are\n\
-         /// column-major: `theta_a_hat[i + 6 * j]` is ϑ̂_a(i, j), `theta_b_hat[i + 45 * j]` is\n\
-         /// ϑ̂_b(i, j). Only meaningful for a controller with the same parameters. The tick\n\
-         /// counter's reference is not part of it (after a reboot the counter restarts):\n\
-         /// `omrctl_restore` takes the counter's value now.\n\
-         #[repr(C)]\n\
-         #[derive(Clone, Copy, Debug, PartialEq)]\n\
-         pub struct omrctl_state {\n",
-    );
-    for (name, kind, doc) in STATE_TABLE {
-        let (ty, note) = match *kind {
-            "count" => ("u64", ""),
-            k => c_kind(k),
-        };
-        s += &format!("    /// {doc}{note}\n    pub {name}: {ty},\n");
-    }
-    s + "}\n"
-}
-
-macro_rules! est_param_table {
-    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
-        const EST_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc)),*];
-    };
-}
-omrctl_core::for_each_estimator_param!(est_param_table);
-
-macro_rules! est_output_table {
-    ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
-        const EST_OUT_TABLE: &[(&str, &str, &str)] = &[$((stringify!($field), stringify!($kind), $doc)),*];
-    };
-}
-omrctl_core::for_each_estimator_output!(est_output_table);
-
-fn est_c_kind(kind: &str) -> &'static str {
-    match kind {
-        "scalar" => "f32",
-        "vec3" => "[f32; 3]",
-        "flag" => "bool",
-        "flag3" => "[bool; 3]",
-        k => panic!("estimator kind {k} has no C type"),
-    }
-}
-
-/// `estimator_gen.rs` as the estimator's tables make it.
-fn estimator_gen_rs() -> String {
-    let mut s = String::from(
-        "//! `omrctl_estimator_params` and `omrctl_estimator_output`, generated from the core's\n\
-         //! tables (`for_each_estimator_param!`, `for_each_estimator_output!`) by the test\n\
-         //! `generated_sources_are_up_to_date` (`OMRCTL_BLESS=1`, see params.rs). Do not edit.\n\
-         \n\
-         /// Every parameter of the estimator, named as in Rust and Python. Fill it with\n\
-         /// `omrctl_estimator_params_default`, change what you need, then call\n\
-         /// `omrctl_estimator_init`, which validates every field.\n\
-         #[repr(C)]\n\
-         #[derive(Clone, Copy, Debug, PartialEq)]\n\
-         pub struct omrctl_estimator_params {\n",
-    );
-    for (name, kind, doc) in EST_TABLE {
-        s += &format!("    /// {doc}\n    pub {name}: {},\n", est_c_kind(kind));
-    }
-    s += "}\n\n/// What one `omrctl_estimator_update` estimated.\n#[repr(C)]\n#[derive(Clone, Copy, Debug, PartialEq)]\npub struct omrctl_estimator_output {\n";
-    for (name, kind, doc) in EST_OUT_TABLE {
-        s += &format!("    /// {doc}\n    pub {name}: {},\n", est_c_kind(kind));
-    }
-    s + "}\n"
-}
-
 fn header() -> Vec<u8> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let config = cbindgen::Config::from_file(dir.join("cbindgen.toml")).unwrap();
@@ -304,36 +160,13 @@ fn header() -> Vec<u8> {
 #[test]
 fn generated_sources_are_up_to_date() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let (params_path, header_path) = (
-        dir.join("src/params.rs"),
-        dir.join("../../include/omrctl.h"),
-    );
+    let header_path = dir.join("../../include/omrctl.h");
     let bless = std::env::var_os("OMRCTL_BLESS").is_some();
-    let params = params_rs();
-    let est_path = dir.join("src/estimator_gen.rs");
-    let est = estimator_gen_rs();
-    let state_path = dir.join("src/state.rs");
-    let state = state_rs();
-    if bless {
-        std::fs::write(&params_path, &params).unwrap();
-        std::fs::write(&est_path, &est).unwrap();
-        std::fs::write(&state_path, &state).unwrap();
+    // The sources first (scripts/codegen writes them from the main workspace, before
+    // this crate is compiled against them), then the header cbindgen reads from them.
+    if let Err(stale) = crate::sources::write_or_check(dir, bless) {
+        panic!("{stale}");
     }
-    assert!(
-        std::fs::read_to_string(&state_path).unwrap_or_default() == state,
-        "firmware/capi/src/state.rs is out of date with the core's state table: regenerate \
-         it (and include/omrctl.h) with scripts/codegen"
-    );
-    assert!(
-        std::fs::read_to_string(&est_path).unwrap_or_default() == est,
-        "firmware/capi/src/estimator_gen.rs is out of date with the estimator's tables: \
-         regenerate it with OMRCTL_BLESS=1 (see below)"
-    );
-    assert!(
-        std::fs::read_to_string(&params_path).unwrap_or_default() == params,
-        "firmware/capi/src/params.rs is out of date with the core's table: regenerate it \
-         (and include/omrctl.h) with scripts/codegen"
-    );
     let generated = header();
     if bless {
         std::fs::write(&header_path, &generated).unwrap();
@@ -390,7 +223,11 @@ fn the_header_lists_every_parameter_field() {
     let want: Vec<String> = TABLE
         .iter()
         .map(|(n, _, _)| n.to_string())
-        .chain(C_ONLY_PARAMS.iter().map(|(n, _, _)| n.to_string()))
+        .chain(
+            crate::sources::C_ONLY_PARAMS
+                .iter()
+                .map(|(n, _, _)| n.to_string()),
+        )
         .collect();
     assert_eq!(got, want);
     assert_eq!(
