@@ -9,8 +9,14 @@
 //!   ([`Scenario::paper`]): the IAE, the control energy, the tail max |e| over the last
 //!   5 s and the max |e_i|/ρ_i.
 //!
-//! Here the file must be what this code writes, to the byte: the same arithmetic gives
-//! the same bits. `OMRCTL_BLESS=1` rewrites it (`scripts/codegen` does).
+//! Here the file must be what this code writes: its text outside the numbers to the byte,
+//! each number within 1e-12 relative. Within one build the numbers are bitwise equal; the
+//! core's sin and cos (in `H(θ)` and the controller) come from `std` or from `libm`
+//! depending on the build's features (`cargo test -p omrctl-testbed` builds the core
+//! without `std`, `cargo test --workspace` with it, as the bindings enable it), which
+//! moves the last bits (measured: at most 1.2e-13 relative, on an error component near
+//! zero; the closed-loop figures agree to the bit). `OMRCTL_BLESS=1`
+//! rewrites it (`scripts/codegen` does, with `-p omrctl-testbed`).
 
 use nalgebra::Vector3;
 use omrctl_core::{PaperCase, PaperParams};
@@ -128,16 +134,64 @@ fn golden_file_is_what_the_test_bed_computes() {
     }
     let have = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(
-        have == want,
+        agree(&have, &want, 1e-12),
         "tests/golden/plant11.json differs from what the test bed computes: if the change \
          is meant, rewrite it with scripts/codegen (OMRCTL_BLESS=1) and say why"
     );
 }
 
-/// The comparison is not vacuous: a file with one figure moved differs.
+fn is_number_char(c: char) -> bool {
+    c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E')
+}
+
+/// The text with every number replaced by `#`, and the numbers.
+fn split(text: &str) -> (String, Vec<f64>) {
+    let (mut shape, mut numbers, mut token) = (String::new(), vec![], String::new());
+    for c in text.chars().chain(std::iter::once(' ')) {
+        if is_number_char(c) && !(token.is_empty() && matches!(c, 'e' | 'E')) {
+            token.push(c);
+            continue;
+        }
+        if !token.is_empty() {
+            match token.parse::<f64>() {
+                Ok(x) => {
+                    shape.push('#');
+                    numbers.push(x);
+                }
+                Err(_) => shape.push_str(&token),
+            }
+            token.clear();
+        }
+        shape.push(c);
+    }
+    (shape, numbers)
+}
+
+/// Same text outside the numbers, and every number within `rel` of the other.
+fn agree(a: &str, b: &str, rel: f64) -> bool {
+    let ((sa, na), (sb, nb)) = (split(a), split(b));
+    sa == sb
+        && na.len() == nb.len()
+        && na
+            .iter()
+            .zip(&nb)
+            .all(|(x, y)| x == y || (x - y).abs() <= rel * x.abs().max(y.abs()))
+}
+
+/// The comparison is not vacuous: a figure moved by 1e-9 relative, or a changed key, is
+/// refused; the same figure a few ulps away is accepted.
 #[test]
-fn a_changed_figure_is_seen() {
+fn the_comparison_sees_a_moved_figure() {
     let want = golden();
-    let moved = want.replacen("\"iae\": 0.", "\"iae\": 1.", 1);
-    assert_ne!(moved, want);
+    let iae = "\"iae\": 0.4797999309297234";
+    assert!(want.contains(iae));
+    let moved = want.replacen(iae, "\"iae\": 0.4797999313", 1);
+    assert!(!agree(&moved, &want, 1e-12));
+    let ulps = want.replacen(iae, "\"iae\": 0.4797999309297236", 1);
+    assert!(agree(&ulps, &want, 1e-12) && ulps != want);
+    assert!(!agree(
+        &want.replacen("\"iae\"", "\"iea\"", 1),
+        &want,
+        1e-12
+    ));
 }
