@@ -45,7 +45,7 @@ impl<T: Real, const K: usize> MembershipSet<T, K> {
     ///
     /// The result stays finite and sums to 1 however far `x` lies outside the region,
     /// where every raw membership underflows to 0 (the nearest centre takes the weight).
-    /// A uniform grid is evaluated with one `exp` per input ([`Self::prepare`]); any other
+    /// A uniform grid is evaluated with one `exp` per input (`prepare`); any other
     /// grid with one per membership, by log-sum-exp.
     #[inline]
     pub fn normalised(&self, x: T) -> [T; K] {
@@ -65,7 +65,7 @@ impl<T: Real, const K: usize> MembershipSet<T, K> {
         self.with(&self.grid())
     }
 
-    /// The set's evaluation constants ([`Self::prepare`]'s test): [`Grid::Uniform`] with
+    /// The set's evaluation constants (`prepare`'s test): [`Grid::Uniform`] with
     /// the constants of a uniform grid, else [`Grid::General`]. Computed once when a
     /// controller is built ([`FuzzyBasis::grids`]), not at every step.
     pub fn grid(&self) -> Grid<T> {

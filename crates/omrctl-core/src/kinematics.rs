@@ -8,7 +8,7 @@ use crate::scalar::{c, sin_cos, Real};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// `sin` and `cos` of `θ`, `θ + 2π/3` and `θ − 2π/3`, from one `sin_cos` by the angle
-/// addition formulas (in `f32`, [`crate::scalar::sin_cos_f32`]).
+/// addition formulas (in `f32`, `sin_cos_f32`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WheelAngles<T> {
     /// `[S_θ, S_{θ+2π/3}, S_{θ−2π/3}]`.

@@ -6,7 +6,7 @@ use nalgebra::{ComplexField, RealField};
 ///
 /// All transcendental functions go through [`RealField`]; under `no_std` nalgebra's
 /// `libm` feature provides them. The one exception is `sin_cos` in `f32`, which the
-/// controller takes from [`sin_cos_f32`]: `libm`'s `sincosf` works in `f64`, which a
+/// controller takes from `sin_cos_f32`: `libm`'s `sincosf` works in `f64`, which a
 /// Cortex-M4F has to emulate in software (about 2 300 instructions per call there).
 ///
 /// Implemented for `f32` and `f64` only (the trait is sealed).

@@ -4,7 +4,7 @@
 //! output finite on arbitrary input, and each mechanism's ablation shows.
 
 use nalgebra::Vector3;
-use omrctl_core::estimate::DEFAULT_HORIZON;
+use omrctl_core::DEFAULT_HORIZON;
 use omrctl_core::{
     DefaultEstimator, EstimateError, Estimator, EstimatorInput, EstimatorParams, PoseFix,
     RobotModel,

@@ -111,7 +111,7 @@ proptest! {
     ) {
         let mut c = Controller::new(PaperParams::<f64>::paper(PaperCase::Case1)).unwrap();
         let mut s = c.snapshot();
-        let mut rng = omrctl_core::rng::SplitMix64::new(seed);
+        let mut rng = omrctl_core::SplitMix64::new(seed);
         for x in s.est.theta_a_hat.iter_mut().chain(s.est.theta_b_hat.iter_mut()).chain(s.est.s_hat.iter_mut()) {
             *x = rng.uniform(-scale, scale);
         }

@@ -2,8 +2,8 @@
 //! (`docs/derivation.md` §4, §10).
 
 use nalgebra::Vector3;
+use omrctl_core::input_gain_bounds;
 use omrctl_core::law::traction_limit;
-use omrctl_core::params::input_gain_bounds;
 use omrctl_core::{Controller, PaperCase, PaperParams, RobotModel};
 use omrctl_testbed::{Plant, Scenario, Unknown};
 use proptest::prelude::*;

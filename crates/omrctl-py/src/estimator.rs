@@ -11,7 +11,7 @@ use crate::model::PyRobotModel;
 use nalgebra::Vector3;
 use numpy::PyArray1;
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
-use omrctl_core::estimate::DEFAULT_HORIZON;
+use omrctl_core::DEFAULT_HORIZON;
 use omrctl_core::{
     DefaultEstimator, EstimateError, EstimatorInput, EstimatorOutput, EstimatorParams,
     EstimatorState, PoseFix, RobotModel,

@@ -229,7 +229,7 @@ impl PyRobotModel {
     /// λ_min(HᵀI_aH)/(r max(m, J)) and the largest eigenvalue of BH (docs/derivation.md §4).
     #[getter]
     fn input_gain_bounds(&self) -> (f64, f64) {
-        omrctl_core::params::input_gain_bounds(&self.m)
+        omrctl_core::input_gain_bounds(&self.m)
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {

@@ -287,7 +287,7 @@ impl Scenario {
         params: Params<T, F, NB>,
         mut each: impl FnMut(&Sample<'_, T>),
     ) -> Run {
-        let mut rng = omrctl_core::rng::SplitMix64::new(self.seed);
+        let mut rng = omrctl_core::SplitMix64::new(self.seed);
         let min_rho_inf = params
             .funnel
             .rho_inf

@@ -220,7 +220,7 @@ pub struct omrctl_model {
 /// The largest magnitude a parameter, model constant or initial estimate may have (and
 /// the reciprocal of the smallest a positive one may have): the core's `PARAM_LIMIT`.
 pub const OMRCTL_PARAM_LIMIT: f64 = 1e6;
-const _: () = assert!(OMRCTL_PARAM_LIMIT == omrctl_core::params::PARAM_LIMIT);
+const _: () = assert!(OMRCTL_PARAM_LIMIT == omrctl_core::PARAM_LIMIT);
 
 // ---------------------------------------------------------------------------------------
 // The parameters: conversions generated from the core's table.

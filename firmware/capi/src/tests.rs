@@ -554,7 +554,7 @@ fn the_magnitude_limit_in_error_texts_is_the_cores() {
     p.k_s = (OMRCTL_PARAM_LIMIT * 2.0) as f32;
     let (st, f, r) = init_with(&p).err().unwrap();
     assert_eq!((st, f.as_str()), (OMRCTL_ERR_PARAM, "k_s"));
-    let limit = format!("{:e}", omrctl_core::params::PARAM_LIMIT);
+    let limit = format!("{:e}", omrctl_core::PARAM_LIMIT);
     assert!(r.contains(&limit), "{r:?} does not say {limit}");
 }
 
