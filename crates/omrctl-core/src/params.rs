@@ -194,25 +194,6 @@ macro_rules! __param_rows {
     };
 }
 
-/// A field of `kind` rounded to the scalar `U` (the closure `$s` rounds one scalar).
-macro_rules! param_cast {
-    (scalar, $s:ident, $x:expr) => {
-        $s($x)
-    };
-    (flag, $s:ident, $x:expr) => {
-        $x
-    };
-    (realisation, $s:ident, $x:expr) => {
-        $x
-    };
-    (leak, $s:ident, $x:expr) => {
-        $x
-    };
-    ($matrix:ident, $s:ident, $x:expr) => {
-        $x.cast()
-    };
-}
-
 /// The group structs, the paper's values, `cast` and the per-field checks, from the table.
 macro_rules! define_params {
     ([] paper($case:ident)
@@ -382,6 +363,40 @@ pub(crate) mod range {
     pub fn axes_positive<T: Real>(v: &Vector3<T>, n: &Name) -> Result<(), ParamError> {
         for (&x, axis) in v.iter().zip(n.axes) {
             check::positive(x, axis)?;
+        }
+        Ok(())
+    }
+
+    /// Every axis finite and at most 1e6 in magnitude, the error naming the axis.
+    pub fn axes_bounded<T: Real>(v: &Vector3<T>, n: &Name) -> Result<(), ParamError> {
+        for (&x, axis) in v.iter().zip(n.axes) {
+            check::bounded(x, axis)?;
+        }
+        Ok(())
+    }
+
+    /// Every axis [`non_negative`], the error naming the axis.
+    pub fn axes_non_negative<T: Real>(v: &Vector3<T>, n: &Name) -> Result<(), ParamError> {
+        for (&x, axis) in v.iter().zip(n.axes) {
+            check::non_negative(x, axis)?;
+        }
+        Ok(())
+    }
+
+    /// [`positive`] and a whole number `>= 1`.
+    pub fn whole_at_least_one<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        check::positive(*x, n.field)?;
+        if *x < T::one() || x.fract() != T::zero() {
+            return Err(ParamError::new(n.field, "must be a whole number >= 1"));
+        }
+        Ok(())
+    }
+
+    /// [`non_negative`] and a whole number.
+    pub fn whole_non_negative<T: Real>(x: &T, n: &Name) -> Result<(), ParamError> {
+        check::non_negative(*x, n.field)?;
+        if x.fract() != T::zero() {
+            return Err(ParamError::new(n.field, "must be a whole number"));
         }
         Ok(())
     }

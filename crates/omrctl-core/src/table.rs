@@ -41,3 +41,22 @@ macro_rules! plain_data_impls {
         }
     };
 }
+
+/// A field of `kind` rounded to the scalar `U` (the closure `$s` rounds one scalar).
+macro_rules! param_cast {
+    (scalar, $s:ident, $x:expr) => {
+        $s($x)
+    };
+    (flag, $s:ident, $x:expr) => {
+        $x
+    };
+    (realisation, $s:ident, $x:expr) => {
+        $x
+    };
+    (leak, $s:ident, $x:expr) => {
+        $x
+    };
+    ($matrix:ident, $s:ident, $x:expr) => {
+        $x.cast()
+    };
+}
