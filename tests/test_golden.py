@@ -5,7 +5,7 @@ rewrites it) and checked here against the Python plant, reference, metrics and l
 Tolerances, and why:
 
 * metrics of the file's own samples (IAE, control energy, tail): bitwise.  Both languages
-  run the same operations in the same order on the same numbers (``omrctl.metrics`` and
+  run the same operations in the same order on the same numbers (``omrctl.loop.metrics`` and
   ``omrctl_testbed::Integrals``: trapezoid for the error, left Riemann for the held
   voltage, sums in sample order).
 * the circle at the file's times: bitwise (both call the C library's cos and sin once).
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 import omrctl
-from omrctl.metrics import MetricsAccumulator
+from omrctl.loop.metrics import MetricsAccumulator
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "plant11.json"
 
@@ -58,7 +58,7 @@ def test_metrics_of_the_samples_are_bitwise_the_rust_ones() -> None:
 
 def test_the_circle_is_bitwise_the_rust_one() -> None:
     g = _golden()["plant"]
-    circle = omrctl.references.Circle()
+    circle = omrctl.Circle()
     for tk, xk, ek in zip(g["t"], g["xi"], g["e"], strict=False):
         xi_d = circle(tk)[0]
         assert [x - d for x, d in zip(xk, xi_d, strict=True)] == ek
@@ -66,7 +66,7 @@ def test_the_circle_is_bitwise_the_rust_one() -> None:
 
 def test_the_python_plant_follows_the_rust_trajectory() -> None:
     g = _golden()["plant"]
-    plant = omrctl.plant.Plant()
+    plant = omrctl.Plant()
     plant.reset(g["xi0"], (0.0, 0.0, 0.0))
     xi, xi_dot = [list(plant.xi)], [list(plant.xi_dot)]
     for uk in g["u"]:

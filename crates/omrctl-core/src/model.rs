@@ -44,7 +44,7 @@ pub struct RobotModel<T> {
 }
 
 /// g (m/s²), the gravity the normal loads are computed with: 9.81, the value the
-/// project's MuJoCo model (`omrctl.mujoco`) applies, so the model's grip is the engine's.
+/// project's MuJoCo model (`omrctl.world.mujoco`) applies, so the model's grip is the engine's.
 pub const GRAVITY: f64 = 9.81;
 
 impl<T: Real> RobotModel<T> {

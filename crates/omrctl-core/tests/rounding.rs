@@ -23,7 +23,7 @@
 //! prints the current ones).
 //!
 //! The IAE is the trapezoidal rule over the samples (`omrctl_testbed::Integrals`, the
-//! definition of `omrctl.metrics`); it was a left Riemann sum when the figures were first
+//! definition of `omrctl.loop.metrics`); it was a left Riemann sum when the figures were first
 //! recorded. Its column was re-recorded from the same runs: the cores of c73f52f (the
 //! paper preset) and ba91a50 (the recommended preset) driven by this test bed's loop with
 //! the trapezoidal IAE; the other three figures of those runs equal the recorded ones to

@@ -1,7 +1,7 @@
 //! The Rust test bed of omrctl: one plant of eq (11), the paper's reference, a closed-loop
 //! driver and a trace recorder. The core's tests, the benches, the soak and the firmware's
 //! host tool all use these, so the plant and the loop are written once on the Rust side
-//! (the Python side has its own, `omrctl.plant` and `omrctl.sim`).
+//! (the Python side has its own, `omrctl.world.plant` and `omrctl.loop`).
 //!
 //! Everything here is `f64` and uses `std`; the controller under test may be `f32` or `f64`.
 #![allow(clippy::type_complexity)]
@@ -194,14 +194,14 @@ pub struct Run {
     /// The smallest `ρ_∞` of the parameters.
     pub min_rho_inf: f64,
     /// ∫ |e_i| dt summed over the axes, by the trapezoidal rule over the samples, as
-    /// `omrctl.metrics` integrates it ([`Integrals`]).
+    /// `omrctl.loop.metrics` integrates it ([`Integrals`]).
     pub iae: f64,
     /// ∫ |u|² dt, the control energy (V² s), by the left Riemann sum over the samples
-    /// (each held voltage over the interval after it), as `omrctl.metrics`.
+    /// (each held voltage over the interval after it), as `omrctl.loop.metrics`.
     pub energy: f64,
 }
 
-/// The integrals of a sampled run, with the conventions of `omrctl.metrics`: sample k at
+/// The integrals of a sampled run, with the conventions of `omrctl.loop.metrics`: sample k at
 /// `t_k`, `dt_k = t_k − t_{k−1}` the interval before it. The error is integrated by the
 /// trapezoidal rule, the held voltage by the left Riemann sum; each sum runs in sample
 /// order with the same operations as the Python accumulator, so equal samples give equal

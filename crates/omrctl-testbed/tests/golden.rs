@@ -4,7 +4,7 @@
 //! - `plant`: plant (11) (Section 4's robot and h, [`Plant::default`]) from ξ(0) = (0.1,
 //!   0.1, 0.1), ξ̇(0) = 0, under a fixed voltage sequence held for 10 ms each; its states,
 //!   the error `e` to Section 4's circle at each sample, and the IAE, control energy and
-//!   tail of that error over the samples ([`Integrals`], the definitions of `omrctl.metrics`);
+//!   tail of that error over the samples ([`Integrals`], the definitions of `omrctl.loop.metrics`);
 //! - `closed_loop`: Section 4's Case 1 with the paper preset (f64) at 1 kHz for 6 s
 //!   ([`Scenario::paper`]): the IAE, the control energy, the tail max |e| over the last
 //!   5 s and the max |e_i|/ρ_i.
@@ -49,7 +49,7 @@ fn rows(rows: &[[f64; 3]]) -> String {
     format!("[\n      {}\n    ]", items.join(",\n      "))
 }
 
-/// Largest |e_i| over the samples with `t >= t_end - window`, as `omrctl.metrics`.
+/// Largest |e_i| over the samples with `t >= t_end - window`, as `omrctl.loop.metrics`.
 fn tail_max(t: &[f64], e: &[[f64; 3]], window: f64) -> f64 {
     let t_end = t.last().copied().unwrap_or(0.0);
     t.iter()

@@ -56,7 +56,7 @@ pub const Q15: f32 = 32767.0;
 
 /// The robot of the firmware-in-the-loop run: Section 4's robot
 /// ([`RobotModel::paper`]) on the floor of the project's MuJoCo model, whose sliding
-/// friction for a robot that never slips is `omrctl.mujoco.DEFAULT_FLOOR_MU` = 1.0. With a
+/// friction for a robot that never slips is `omrctl.world.mujoco.DEFAULT_FLOOR_MU` = 1.0. With a
 /// finite `mu` the recommended preset has its traction limit.
 pub fn robot<T: omrctl_core::Real>() -> RobotModel<T> {
     RobotModel {
