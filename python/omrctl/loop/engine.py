@@ -3,16 +3,39 @@
 At each control instant ``t_k = k / rate_hz`` (k = 0..n, n = round(duration * rate_hz))
 the loop
 
-1. calls ``on_step(k, t_k, loop)`` (a fault may replace ``loop.plant`` or a controller);
+1. calls the hook ``on_step(k, t_k, loop)``;
 2. reads the plant, through the sensor: ``(xi_m, xi_dot_m) = sensor(t_k, plant)``;
 3. evaluates the reference ``(xi_d, xi_d_dot, xi_d_ddot) = reference(t_k)``;
 4. steps every controller block on its rows, which evaluates the control law (30)-(32)
    and its adaptive laws (35), (37);
 5. passes the commanded voltages through the actuator, ``u_applied = actuate(t_k, u)``;
 6. records sample k (into a block of samples handed to the observers when it is full);
-7. holds ``u_applied`` over ``[t_k, t_{k+1})`` in the plant (zero-order hold).
+7. holds ``u_applied`` over ``[t_k, t_{k+1})`` in the plant (zero-order hold);
+8. checks the rows after the advance (several rows: a row whose state stopped being
+   finite fails, and every failed row is parked; this never stops the run).
 
-The last sample, at ``t_n = duration``, is recorded but its u is not applied.
+The last sample, at ``t_n = duration``, is recorded but its u is not applied.  Steps 2-6
+are one body (:meth:`_Engine.sample`) over the row form of the run.
+
+**Hooks** (the contract).  The loop keeps its own references to the plant and the
+controller blocks it starts with; a hook cannot replace them.
+
+* ``on_step(k, t_k, loop)`` runs before sample k is read (k = 0..n), after the plant
+  advanced to t_k.  It may read everything on :class:`Loop` and change the *state* of
+  ``loop.plant`` and ``loop.controller`` through their methods (``reset``, ``restore``,
+  a wrapper's settings).  Assigning ``loop.plant``, ``loop.controller`` or
+  ``loop.blocks`` raises ``AttributeError``.  To change what is behind the plant or a
+  controller during a run, wrap it before the run and replace the wrapper's inner object
+  (the faults' ``install`` step, :mod:`omrctl.studies.faults.hooks`).  It returns None;
+  any other return value raises ``TypeError`` (a hook does not stop a run).
+* ``sensor(t_k, plant) -> (xi_m, xi_dot_m)`` runs in step 2, once per sample: what the
+  controllers see (None: the true state).
+* ``actuator(t_k, u) -> u_applied`` runs in step 5, once per sample that was not
+  rejected: what the plant gets; a wheel it lowers below ``|u|`` counts as ``limited``.
+* Observers (``update(block, loop)``) run when a block of samples is full and at the end.
+
+The run stops early only on a failure of its single row (below); the checks of step 8
+never stop it.
 
 **Rows.**  One row: a single controller (3-vectors) on a one-row plant, the scalar
 :class:`~omrctl.world.plant.Plant` (its fast path) or any plant with n = 1.  Several rows:
@@ -22,16 +45,16 @@ rows.
 **Failures.**  A row fails when its step is rejected (``StepError``, or ``ok`` False in a
 bank) or its voltage or state stops being finite; :attr:`Loop.errors` keeps the message
 and :attr:`Loop.fail_time` the time.  With one row the run stops at that sample (the
-sample is kept, with NaN outputs if the step was rejected).  With several rows the
-failed row is parked: its voltage is 0 and it is put back on the reference after every
-step, so that it adds nothing to the sums and maxima from there on, and the others go on.
+sample is kept, with NaN outputs if the step was rejected; a state that stopped being
+finite in the advance is found at the next sample).  With several rows the failed row is
+parked: its voltage is 0 and it is put back on the reference after every step, so that
+it adds nothing to the sums and maxima from there on, and the others go on.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
 from operator import attrgetter
 from typing import Any, Protocol
 
@@ -130,22 +153,29 @@ class Observer(Protocol):
     def update(self, block: Block, loop: Loop) -> None: ...
 
 
-@dataclass
+_FIXED = (
+    "Loop.{0} cannot be replaced during a run: the loop keeps the {0} it started with. "
+    "Change its state through its methods, or wrap it before the run (a fault's install step)."
+)
+
+
 class Loop:
-    """The running closed loop, as the hooks see it.  ``plant`` and the controllers of
-    ``blocks`` may be replaced by ``on_step`` (keep the row count)."""
+    """The running closed loop, as the hooks see it (the contract: the module docstring).
+    ``plant``, ``blocks`` and ``controller`` are read-only: the run keeps the objects it
+    started with, and assigning one raises ``AttributeError``."""
 
-    plant: Any
-    blocks: list[tuple[Any, slice]]
-    rate_hz: float
-    n_steps: int
-    rows: int
-    single: bool
-    k: int = 0
-    t: float = 0.0
-    completed: bool = True
-
-    def __post_init__(self) -> None:
+    def __init__(
+        self, plant: Any, blocks: Sequence[tuple[Any, slice]], rate_hz: float, n_steps: int, rows: int, single: bool
+    ) -> None:
+        self._plant = plant
+        self._blocks = tuple(blocks)
+        self.rate_hz = rate_hz
+        self.n_steps = n_steps
+        self.rows = rows
+        self.single = single
+        self.k = 0
+        self.t = 0.0
+        self.completed = True
         self.dt = 1.0 / self.rate_hz
         self.alive: BoolArray = np.ones(self.rows, dtype=np.bool_)
         self.errors: list[str | None] = [None] * self.rows
@@ -153,13 +183,31 @@ class Loop:
         self.samples = 0
 
     @property
+    def plant(self) -> Any:
+        """The plant the run drives (in the controllers' form)."""
+        return self._plant
+
+    @plant.setter
+    def plant(self, _: Any) -> None:
+        raise AttributeError(_FIXED.format("plant"))
+
+    @property
+    def blocks(self) -> tuple[tuple[Any, slice], ...]:
+        """The controller blocks, ``(controller, rows)``."""
+        return self._blocks
+
+    @blocks.setter
+    def blocks(self, _: Any) -> None:
+        raise AttributeError(_FIXED.format("blocks"))
+
+    @property
     def controller(self) -> Any:
         """The controller of the first block."""
-        return self.blocks[0][0]
+        return self._blocks[0][0]
 
     @controller.setter
-    def controller(self, ctrl: Any) -> None:
-        self.blocks[0] = (ctrl, self.blocks[0][1])
+    def controller(self, _: Any) -> None:
+        raise AttributeError(_FIXED.format("controller"))
 
     def k_of(self, t: float) -> int:
         """The sample index of time t."""
@@ -245,96 +293,76 @@ def _check_blocks(blocks: list[tuple[Any, slice]], rows: int) -> None:
         raise ValueError(f"controller blocks must cover rows 0..{rows - 1} once each")
 
 
-class _Engine:
-    """One run: the loop body for one row (3-vectors) or for rows of arrays."""
+class _Vector:
+    """One row held as 3-vectors: a single controller; the samples are gathered in lists
+    (cheaper per sample than numpy rows), a rejected step or a non-finite value stops the
+    run."""
 
-    def __init__(
-        self,
-        loop: Loop,
-        reference: Callable[[float], Any],
-        block: Block,
-        sensor: Sensor | None,
-        actuator: Actuator | None,
-        stop: bool,
-    ) -> None:
-        self.loop = loop
-        self.stop = stop
-        self.reference = reference
-        self.buf = block
-        self.sensor = sensor
-        self.actuator = actuator
-        self.getter = attrgetter(*block.outputs)
-        # One row writes into the row's own view, (K, 3) or (K,): a 3-vector into a 3-vector
-        # slot is numpy's fast path, a broadcast into (1, 3) is not.
-        self.arrays = [getattr(block, name)[:, 0] if loop.single else getattr(block, name) for name in block.outputs]
-        self.u_index = block.outputs.index("u")
-        self.sat_index = block.outputs.index("saturated")
-        self.sample = self._one if loop.single else self._rows  # type: ignore[method-assign]
+    def __init__(self, eng: _Engine) -> None:
+        self.loop, self.buf, self.stop = eng.loop, eng.buf, eng.stop
+        self.ctrl = eng.blocks[0][0]
+        self.lists = eng.buf.lists
 
-    def sample(self, t: float, j: int) -> Any:
-        """Steps 2-6 for the sample at t into row j of the block; returns the voltages to
-        apply (None: the run stops).  Bound to :meth:`_one` or :meth:`_rows` at the start."""
-        raise NotImplementedError
-
-    def _read(self, t: float) -> tuple[Any, Any, Any, Any, Any]:
-        plant = self.loop.plant
-        xi, xid = plant.xi, plant.xi_dot
-        xm, xdm = self.sensor(t, plant) if self.sensor is not None else (xi, xid)
-        return xi, xid, xm, xdm, self.reference(t)
-
-    def _rows(self, t: float, j: int) -> Any:
-        buf = self.buf
-        xi, xid, xm, xdm, r = self._read(t)
-        buf.t[j] = t
-        buf.xi[j] = xi
-        buf.xi_dot[j] = xid
-        buf.ref[j] = r
-        return self._step_rows(t, xm, xdm, r, j)
-
-    def _one(self, t: float, j: int) -> Any:
-        loop, buf = self.loop, self.buf
-        plant = loop.plant
-        xi, xid = plant.xi, plant.xi_dot
-        xm, xdm = self.sensor(t, plant) if self.sensor is not None else (xi, xid)
-        r = self.reference(t)
-        ts, xis, xids, refs = buf.lists
+    def record(self, j: int, t: float, xi: Any, xid: Any, r: Any) -> None:
+        ts, xis, xids, refs = self.lists
         ts.append(t)
         xis.append(xi)
         xids.append(xid)
         refs.append(r)
+
+    def step(self, eng: _Engine, t: float, xm: Any, xdm: Any, r: Any, j: int) -> tuple[Any, Any] | None:
         try:
-            out = loop.blocks[0][0].step(t, xm, xdm, r[0], r[1], r[2])
+            out = self.ctrl.step(t, xm, xdm, r[0], r[1], r[2])
         except StepError as exc:
-            for name, arr in zip(buf.outputs, self.arrays, strict=True):
+            for name, arr in zip(eng.names, eng.arrays, strict=True):
                 arr[j] = False if name in _FLAGS else np.nan
-            buf.u_plant[j] = np.nan
-            buf.limited[j] = False
-            loop.fail(np.ones(1, dtype=np.bool_), t, str(exc))
+            self.buf.u_plant[j] = np.nan
+            self.buf.limited[j] = False
+            self.loop.fail(np.ones(1, dtype=np.bool_), t, str(exc))
             return None
-        vals = self.getter(out)
-        for arr, v in zip(self.arrays, vals, strict=True):
+        vals = eng.getter(out)
+        for arr, v in zip(eng.arrays, vals, strict=True):
             arr[j] = v
-        u = vals[self.u_index]
-        if self.actuator is not None:
-            ua = np.asarray(self.actuator(t, u), dtype=np.float64)
-            buf.u_plant[j] = ua
-            buf.limited[j] = bool(vals[self.sat_index]) or bool((np.abs(ua) < np.abs(u)).any())
+        return vals[eng.u_index], vals[eng.sat_index]
+
+    def settle(self, t: float, j: int, u: Any, ua: Any, sat: Any, xi: Any, xid: Any) -> Any:
+        if ua is not None:
+            self.buf.u_plant[j] = ua
+            self.buf.limited[j] = sat
             ul = ua.tolist()
-        else:
+        else:  # u_plant and limited are u and saturated (Block.commit)
             ul = u.tolist() if isinstance(u, np.ndarray) else [float(v) for v in u]
         if self.stop and not math.isfinite(ul[0] + ul[1] + ul[2] + xi[0] + xi[1] + xi[2] + xid[0] + xid[1] + xid[2]):
-            loop.fail(np.ones(1, dtype=np.bool_), t, "voltage or state not finite")
+            self.loop.fail(np.ones(1, dtype=np.bool_), t, "voltage or state not finite")
             return None
         return ul
 
-    def _step_rows(self, t: float, xm: Any, xdm: Any, r: Any, j: int) -> Any:
-        loop, buf = self.loop, self.buf
-        n = loop.rows
-        rr = [np.broadcast_to(np.asarray(v, dtype=np.float64), (n, 3)) for v in r]
-        ok = np.ones(n, dtype=np.bool_)
-        for ctrl, sl in loop.blocks:
+    def after_advance(self, t_next: float, reference: Callable[[float], Any]) -> None:
+        """One row is checked with its next sample (:meth:`settle`), which stops the run."""
+
+
+class _Arrays:
+    """Rows of arrays (n, 3): banks on row slices; a failed row is parked, the others go
+    on."""
+
+    def __init__(self, eng: _Engine) -> None:
+        self.loop, self.buf, self.blocks, self.plant = eng.loop, eng.buf, eng.blocks, eng.plant
+        self.ok = np.ones(eng.loop.rows, dtype=np.bool_)
+
+    def record(self, j: int, t: float, xi: Any, xid: Any, r: Any) -> None:
+        buf = self.buf
+        buf.t[j] = t
+        buf.xi[j] = xi
+        buf.xi_dot[j] = xid
+        buf.ref[j] = r
+
+    def step(self, eng: _Engine, t: float, xm: Any, xdm: Any, r: Any, j: int) -> tuple[Any, Any] | None:
+        loop = self.loop
+        rr = [np.broadcast_to(np.asarray(v, dtype=np.float64), (loop.rows, 3)) for v in r]
+        self.ok = ok = np.ones(loop.rows, dtype=np.bool_)
+        for ctrl, sl in self.blocks:
             out = ctrl.step(t, xm[sl], xdm[sl], rr[0][sl], rr[1][sl], rr[2][sl])
-            for arr, v in zip(self.arrays, self.getter(out), strict=True):
+            for arr, v in zip(eng.arrays, eng.getter(out), strict=True):
                 arr[j, sl] = v
             good = getattr(out, "ok", None)
             if good is not None and not good.all():
@@ -342,14 +370,13 @@ class _Engine:
                 bad = ~good & loop.alive[sl]
                 for i in np.flatnonzero(bad).tolist():
                     loop.errors[sl.start + i] = out.error[i]
-        u = buf.u[j]
-        sat = buf.saturated[j].copy()
-        if self.actuator is not None:
-            ua = np.asarray(self.actuator(t, u), dtype=np.float64)
-            sat |= (np.abs(ua) < np.abs(u)).any(axis=1)
-        else:
+        return self.buf.u[j], self.buf.saturated[j].copy()
+
+    def settle(self, t: float, j: int, u: Any, ua: Any, sat: Any, xi: Any, xid: Any) -> Any:
+        loop, buf = self.loop, self.buf
+        if ua is None:
             ua = u.copy()
-        bad = loop.alive & ~(ok & np.isfinite(ua).all(axis=1))
+        bad = loop.alive & ~(self.ok & np.isfinite(ua).all(axis=1))
         if bad.any():
             loop.fail(bad, t, "voltage not finite")
         dead = ~loop.alive
@@ -364,23 +391,74 @@ class _Engine:
         buf.alive[j] = loop.alive
         return ua
 
-    def after_advance(self, t_next: float) -> None:
-        """Rows of several: marks the rows whose plant state stopped being finite failed and
-        parks every failed row on the reference; the others go on, so this never stops the
-        run (one row is checked with its next sample, which does)."""
-        loop = self.loop
-        plant = loop.plant
-        if loop.single:
-            return
+    def after_advance(self, t_next: float, reference: Callable[[float], Any]) -> None:
+        """Marks the rows whose plant state stopped being finite failed and parks every
+        failed row on the reference; the others go on, so this never stops the run."""
+        loop, plant = self.loop, self.plant
         fin = np.isfinite(plant.xi).all(axis=1) & np.isfinite(plant.xi_dot).all(axis=1)
         badp = loop.alive & ~fin
         if badp.any():
             loop.fail(badp, t_next, "plant state not finite (diverged)", keep=False)
         if not loop.alive.all():
-            r1 = np.asarray(self.reference(t_next)[0], dtype=np.float64)
+            r1 = np.asarray(reference(t_next)[0], dtype=np.float64)
             keep = loop.alive[:, None]
             plant.xi = np.where(keep, plant.xi, r1)
             plant.xi_dot = np.where(keep, plant.xi_dot, 0.0)
+
+
+class _Engine:
+    """One run: the loop body (:meth:`sample`, written once) over the row form of the run,
+    :class:`_Vector` (one row, 3-vectors) or :class:`_Arrays` (rows of arrays).  It keeps
+    its own references to the plant and the controller blocks, the ones the run started
+    with."""
+
+    def __init__(
+        self,
+        loop: Loop,
+        reference: Callable[[float], Any],
+        block: Block,
+        sensor: Sensor | None,
+        actuator: Actuator | None,
+        stop: bool,
+    ) -> None:
+        self.loop = loop
+        self.plant = loop.plant
+        self.blocks = loop.blocks
+        self.stop = stop
+        self.reference = reference
+        self.buf = block
+        self.sensor = sensor
+        self.actuator = actuator
+        self.names = block.outputs
+        self.getter = attrgetter(*block.outputs)
+        # One row writes into the row's own view, (K, 3) or (K,): a 3-vector into a 3-vector
+        # slot is numpy's fast path, a broadcast into (1, 3) is not.
+        self.arrays = [getattr(block, name)[:, 0] if loop.single else getattr(block, name) for name in block.outputs]
+        self.u_index = block.outputs.index("u")
+        self.sat_index = block.outputs.index("saturated")
+        self.form: _Vector | _Arrays = _Vector(self) if loop.single else _Arrays(self)
+
+    def sample(self, t: float, j: int) -> Any:
+        """Steps 2-6 for the sample at t into row j of the block; returns the voltages to
+        apply (None: the run stops)."""
+        plant, form = self.plant, self.form
+        xi, xid = plant.xi, plant.xi_dot
+        xm, xdm = self.sensor(t, plant) if self.sensor is not None else (xi, xid)
+        r = self.reference(t)
+        form.record(j, t, xi, xid, r)
+        got = form.step(self, t, xm, xdm, r, j)
+        if got is None:
+            return None
+        u, sat = got
+        ua = None
+        if self.actuator is not None:
+            ua = np.asarray(self.actuator(t, u), dtype=np.float64)
+            sat = sat | (np.abs(ua) < np.abs(u)).any(axis=-1)
+        return form.settle(t, j, u, ua, sat, xi, xid)
+
+    def after_advance(self, t_next: float) -> None:
+        """After the plant advanced to ``t_next``: the row form's checks (never stops)."""
+        self.form.after_advance(t_next, self.reference)
 
 
 def _prepare(controller: Any, plant: Any, xi0: Any, xi_dot0: Any) -> tuple[list[tuple[Any, slice]], bool, Any, int]:
@@ -468,7 +546,9 @@ def run(
         t = k * dt
         loop.k, loop.t = k, t
         if on_step is not None:
-            on_step(k, t, loop)
+            got = on_step(k, t, loop)
+            if got is not None:
+                raise TypeError(f"on_step returned {type(got).__name__}, not None: a hook cannot stop the run")
         j = buf.m
         u = eng.sample(t, j)
         buf.m = j + 1
@@ -476,9 +556,8 @@ def run(
             break
         if buf.m == buf.size:
             _flush(buf, observers, loop)
-        loop.plant.advance(u, dt)
-        if not single:
-            eng.after_advance(t + dt)
+        eng.plant.advance(u, dt)
+        eng.after_advance(t + dt)
         if tick is not None and (k + 1) % stride == 0:
             tick(stride)
             ticked += stride

@@ -16,6 +16,7 @@ from .hooks import (
     MissedDeadlines,
     Push,
     Reboot,
+    Replaceable,
     Restart,
     StaleSensor,
     StalledWheel,
@@ -30,6 +31,7 @@ from .study import HEADER, PRESETS, fmt_row, main, study
 
 __all__ = [
     "Fault",
+    "Replaceable",
     "WheelStops",
     "MassChange",
     "Push",

@@ -1,15 +1,22 @@
 """The faults: each is a set of closed-loop hooks (:mod:`omrctl.loop.engine`) switched on
 at ``t_f`` for ``length`` seconds.
 
+The loop keeps the plant and the controller it starts with (its hook contract), so a
+fault that changes what is behind them during the run wraps them first, in its
+:meth:`Fault.install` step, called once before the run; its ``on_step`` then replaces the
+``inner`` of the wrapper (:class:`Replaceable`, or :class:`HoldOnError` for a controller).
+
 * :class:`WheelStops`: wheel 1 gets 0 V whatever is commanded (an actuator); its motor
   still drags through b_1 omega_1.
-* :class:`MassChange`: the mass jumps to ``factor`` m at t_f: the plant is rebuilt with
-  the new constant, keeping its state (``on_step``).
+* :class:`MassChange`: the mass jumps to ``factor`` m at t_f: the plant behind the
+  installed :class:`Replaceable` is rebuilt with the new constant, keeping its state.
 * :class:`Push`: an external force along x (a disturbance).
 * :class:`StaleSensor`: the controller keeps getting the xi, xi_dot of t_f while t
   advances (a sensor, :class:`omrctl.loop.Held`).
 * :class:`Restart`: at t_f the controller is snapshotted, pickled, and a new
-  ``Controller(params)`` is restored from it (warm), or a new one starts cold.
+  ``Controller(params)`` is restored from it (warm), or a new one starts cold; it
+  replaces the inner controller of the run's :class:`HoldOnError` (or of the
+  :class:`Replaceable` installed around any other controller).
 
 The faults a robot meets in service:
 
@@ -44,6 +51,7 @@ from ...loop import Held, Loop, Sensor, SupplyLimit
 
 __all__ = [
     "Fault",
+    "Replaceable",
     "WheelStops",
     "MassChange",
     "Push",
@@ -60,6 +68,30 @@ __all__ = [
     "flip_bit",
     "service_faults",
 ]
+
+
+class Replaceable:
+    """A plant or a controller whose ``inner`` object a hook may replace during a run:
+    installed before the run (:meth:`Fault.install`), it is the object the loop keeps.
+    Everything else is ``inner``'s."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+
+def _replaceable(controller: Any) -> Any:
+    """``controller`` if a hook can replace its inner controller, else a
+    :class:`Replaceable` around it."""
+    return controller if isinstance(controller, (HoldOnError, Replaceable)) else Replaceable(controller)
+
+
+def _hold_on_error(controller: Any, fault: str) -> HoldOnError:
+    if not isinstance(controller, HoldOnError):
+        raise TypeError(f"{fault} needs the run's controller to be a HoldOnError, got {type(controller).__name__}")
+    return controller
 
 
 class HoldOnError:
@@ -126,8 +158,16 @@ class Fault:
         """An external force on the plant, or None."""
         return None
 
+    def install(self, plant: Any, controller: Any) -> tuple[Any, Any]:
+        """Called once before the run: the plant and the controller the run will drive,
+        wrapped if the fault changes what is behind them during the run (the loop keeps
+        the objects it starts with)."""
+        return plant, controller
+
     def on_step(self, k: int, t: float, loop: Loop) -> None:
-        """Called before sample k; may replace ``loop.plant`` or ``loop.controller``."""
+        """Called before sample k (the loop's ``on_step`` hook); may change the state of
+        ``loop.plant`` and ``loop.controller`` or the inner object of what
+        :meth:`install` wrapped, not replace them."""
 
 
 @dataclass
@@ -146,9 +186,13 @@ class MassChange(Fault):
     factor: float = 1.3
     title: str = "mass m → 1.3 m at t_f (plant rebuilt, state kept)"
 
+    def install(self, plant: Any, controller: Any) -> tuple[Any, Any]:
+        return Replaceable(plant), controller
+
     def on_step(self, k: int, t: float, loop: Loop) -> None:
         if k == loop.k_of(self.t_f):
-            loop.plant = loop.plant.with_params(loop.plant.params.scaled({"m": self.factor}))
+            p = loop.plant
+            p.inner = p.inner.with_params(p.inner.params.scaled({"m": self.factor}))
 
 
 @dataclass
@@ -183,16 +227,16 @@ class Restart(Fault):
     warm: bool = True
     title: str = "restart at t_f: snapshot → pickle → new Controller → restore"
 
+    def install(self, plant: Any, controller: Any) -> tuple[Any, Any]:
+        return plant, _replaceable(controller)
+
     def on_step(self, k: int, t: float, loop: Loop) -> None:
         if k == loop.k_of(self.t_f):
-            old = loop.controller
+            old = loop.controller  # the run's error policy (HoldOnError) stays around it
             fresh = Controller(old.params)
             if self.warm:
                 fresh.restore(pickle.loads(pickle.dumps(old.snapshot())))
-            if isinstance(old, HoldOnError):  # keep the run's error policy around it
-                old.inner = fresh
-            else:
-                loop.controller = fresh
+            old.inner = fresh
 
 
 def cold_restart(t_f: float = 10.0) -> Restart:
@@ -213,6 +257,9 @@ class MissedDeadlines(Fault):
     late: int = 10
     count: int = 1
     title: str = "missed deadlines"
+
+    def install(self, plant: Any, controller: Any) -> tuple[Any, Any]:
+        return plant, _hold_on_error(controller, type(self).__name__)
 
     def on_step(self, k: int, t: float, loop: Loop) -> None:
         if k == 0:
@@ -327,6 +374,9 @@ class Reboot(Fault):
     title: str = "reboot at t_f, restored from the snapshot of 1 s earlier"
     saved: dict[str, Any] | None = field(default=None, repr=False)
     rejected: str | None = None
+
+    def install(self, plant: Any, controller: Any) -> tuple[Any, Any]:
+        return plant, _hold_on_error(controller, type(self).__name__)
 
     def on_step(self, k: int, t: float, loop: Loop) -> None:
         if k == loop.k_of(self.t_f - self.age):

@@ -111,7 +111,7 @@ def run(
     inner: Any = Controller(params)
     if freeze_above is not None:
         inner = FreezeAbove(inner, freeze_above)
-    ctrl = HoldOnError(inner)
+    plant, ctrl = fault.install(Plant(PlantParams(), disturbance=fault.disturbance()), HoldOnError(inner))
     n = round(duration * rate_hz) + 1
     theta = np.full((n, 2), np.nan)
 
@@ -124,7 +124,7 @@ def run(
     wall0 = time.perf_counter()
     loop = run_loop(
         ctrl,
-        Plant(PlantParams(), disturbance=fault.disturbance()),
+        plant,
         Circle(),
         rate_hz=rate_hz,
         duration=duration,
