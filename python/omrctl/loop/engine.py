@@ -46,7 +46,8 @@ rows.
 bank) or its voltage or state stops being finite; :attr:`Loop.errors` keeps the message
 and :attr:`Loop.fail_time` the time.  With one row the run stops at that sample (the
 sample is kept, with NaN outputs if the step was rejected; a state that stopped being
-finite in the advance is found at the next sample).  With several rows the failed row is
+finite in the advance is found at the next sample; with ``stop_on_failure`` False only a
+rejected step stops it).  With several rows the failed row is
 parked: its voltage is 0 and it is put back on the reference after every step, so that
 it adds nothing to the sums and maxima from there on, and the others go on.
 """
