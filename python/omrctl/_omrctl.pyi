@@ -1,6 +1,6 @@
 # Stubs of the compiled module omrctl._omrctl (crates/omrctl-py). The blocks between
 # `# <name>` and `# </name>` are generated from the core's tables (scripts/codegen); the
-# rest is written by hand. tests/test_stubs.py checks all of it against the built module
+# rest is written by hand. tests/test_package_stubs.py checks all of it against the built module
 # with mypy.stubtest.
 
 from collections.abc import Sequence

@@ -1,6 +1,6 @@
 //! Python bindings of `omrctl-core`: the extension module `omrctl._omrctl`, re-exported by
 //! the `omrctl` package (`python/omrctl/__init__.py`). Its stubs are written by hand in
-//! `python/omrctl/_omrctl.pyi`; `tests/test_stubs.py` checks them with `mypy.stubtest`.
+//! `python/omrctl/_omrctl.pyi`; `tests/test_package_stubs.py` checks them with `mypy.stubtest`.
 //!
 //! One module per concern: [`params`] (the immutable `Params`, generated from the core's
 //! parameter table through [`kinds`]), [`model`] (`RobotModel`), [`controller`] (one
@@ -14,7 +14,7 @@
 //! sees `float64` numbers except in a `float32` snapshot, which keeps its own bits.
 
 // No Rust panic may cross into Python: no unwrap/expect, no panicking macro, no slice
-// index that can fail (tests/test_bank_limits.py checks that these stay denied).
+// index that can fail (tests/test_package_bank_limits.py checks that these stay denied).
 #![deny(
     clippy::unwrap_used,
     clippy::expect_used,

@@ -5,7 +5,7 @@ transformation (15)-(20) with the funnel clamp, the per-axis 45-rule FLS, the im
 (default) or forward-Euler adaptation (35)/(37), the smooth switch (32) without division
 by det, the sampled-data gain cap on the sliding-mode term and the direction-preserving
 voltage limit. It is written the way one would write it by hand with numpy: 1-D arrays
-and small matrix products, no compiled code. ``tests/test_numpy_baseline.py`` checks it
+and small matrix products, no compiled code. ``tests/core/test_numpy_step.py`` checks it
 against the Rust controller on a closed loop (agreement to ~1e-9), so it doubles as an
 independent transcription of the core (the test oracle), and ``benches/compare_python.py``
 times it as the baseline.

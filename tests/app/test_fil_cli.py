@@ -27,7 +27,7 @@ from omrctl.studies.fil.wire import Record, read_wire
 
 pytestmark = pytest.mark.firmware
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HOST_BIN = ROOT / "firmware" / "target" / "host"
 
 

@@ -1,4 +1,5 @@
-"""The evaluation suite (omrctl.studies.eval) and its baselines (omrctl.loop.baselines).
+"""The evaluation suite (omrctl.studies.eval); the baselines it runs (omrctl.loop.baselines)
+are tested in tests/loop/test_baselines.py.
 
 ``omrctl evaluate --quick`` runs end to end here; the full run is marked ``slow`` and is
 excluded by default (``pytest -m slow`` runs it).
@@ -19,12 +20,8 @@ import pytest
 import omrctl
 from omrctl.loop.baselines import (
     PID,
-    ComputedTorque,
     Funnel,
-    PDGains,
-    PIDBank,
     PIDGains,
-    limit_voltage,
 )
 from omrctl.studies.eval import (
     PRESETS,
@@ -167,47 +164,6 @@ def test_failed_runs_are_recorded_not_raised() -> None:
     assert all(e for e in lit.errors)
     assert np.all(lit.metrics["fail_time"] > 0.0)
     assert ship.metrics["success"].all() and ship.errors == [None, None]
-
-
-def test_computed_torque_with_the_true_model_commands_the_wanted_acceleration() -> None:
-    p = PlantParams().perturbed(3)
-    plant = Plant(p, xi0=(0.3, -0.2, 0.4), xi_dot0=(0.1, 0.2, -0.3))
-    ct = ComputedTorque(PDGains.from_bandwidth(5.0), p, u_max=math.inf)
-    out = ct.step(0.0, plant.xi, plant.xi_dot, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    e, e_dot = np.asarray(plant.xi), np.asarray(plant.xi_dot)
-    np.testing.assert_allclose(plant.acceleration(out.u.tolist()), -25.0 * e - 10.0 * e_dot, atol=1e-12)
-    # the reported eta is (24): the acceleration at u = 0
-    np.testing.assert_allclose(out.eta_hat, plant.acceleration((0.0, 0.0, 0.0)), atol=1e-12)
-    assert out.switch == 0.0 and math.isnan(out.det)
-
-
-def test_pid_decouples_the_nominal_robot_and_winds_up_only_when_unsaturated() -> None:
-    plant = Plant(PlantParams(), h=None, xi0=(0.3, -0.2, 0.4), xi_dot0=(0.1, 0.2, -0.3))
-    pid = PIDBank(PIDGains.from_bandwidth(2.0), 1, u_max=math.inf)
-    z = np.zeros((1, 3))
-    out = pid.step(0.0, np.array([plant.xi]), np.array([plant.xi_dot]), z, z, z)
-    e, e_dot = np.asarray(plant.xi), np.asarray(plant.xi_dot)
-    np.testing.assert_allclose(plant.acceleration(out.u[0].tolist()), -12.0 * e - 6.0 * e_dot, atol=1e-12)
-
-    big = np.array([[5.0, 0.0, 0.0]])
-    sat = PIDBank(PIDGains.from_bandwidth(2.0), 1, u_max=1.0)
-    first = sat.step(0.0, big, z, z, z, z)
-    assert first.saturated[0]
-    sat.step(0.1, big, z, z, z, z)  # held: the previous step saturated
-    free = PIDBank(PIDGains.from_bandwidth(2.0), 1, u_max=math.inf)
-    free.step(0.0, big, z, z, z, z)
-    a = free.step(0.1, big, z, z, z, z)
-    b = sat.step(0.2, z, z, z, z, z)  # integrator still zero: no windup left
-    assert np.all(np.abs(b.u) < 1e-12)
-    assert np.any(np.abs(a.u) > 1.0)
-
-
-def test_limit_voltage_keeps_the_direction() -> None:
-    u = np.array([[24.0, -6.0, 3.0], [1.0, 2.0, -3.0]])
-    lim, sat = limit_voltage(u, 12.0)
-    np.testing.assert_allclose(lim[0], u[0] / 2.0)
-    np.testing.assert_array_equal(lim[1], u[1])
-    assert sat.tolist() == [True, False]
 
 
 def _tiny() -> SuiteConfig:

@@ -172,7 +172,7 @@ def test_actuator_volts_and_sanity() -> None:
     assert ActuatorFrame(0, 0, (0, 0, 0), 1 << Status.STALE, 0.0, 0, 0).has(Status.STALE)
 
 
-GOLDEN = Path(__file__).parent / "data" / "fil_wire_standin.bin"
+GOLDEN = Path(__file__).resolve().parents[2] / "data" / "fil_wire_standin.bin"
 """A wire log of the firmware loop's stand-in (Case 2, 131 periods, 5 % of the SENSOR
 frames corrupted, a warm reset before period 120), kept as golden vectors of the
 firmware's own encoder."""

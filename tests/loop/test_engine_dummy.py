@@ -1,78 +1,19 @@
-"""Closed-loop runner with a dummy controller; progress bar; paper figures."""
+"""Closed-loop runner with a dummy controller (tests/dummy_controller.py); the progress bar
+and the paper figures it feeds are tested in tests/core/test_progress.py and
+tests/view/test_plots.py."""
 
 from __future__ import annotations
 
-import io
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from omrctl.world.plant import PHI, Plant, PlantParams, SensorNoise, Vec3
-from omrctl.core.progress import Progress, format_seconds
+from omrctl.world.plant import Plant, SensorNoise
 from omrctl.world.references import Circle, FigureEight, sample_reference
 from omrctl.loop import SimResult, simulate
-
-
-@dataclass
-class DummyOut:
-    u: Vec3
-    u_a: Vec3
-    u_s: Vec3
-    switch: float
-    s: Vec3
-    eps: Vec3
-    e: Vec3
-    rho: Vec3
-    det: float
-    s_hat: Vec3
-    eta_hat: Vec3
-    saturated: bool
-    funnel_violated: bool
-    gain_capped: bool
-    force_scale: float = 1.0
-    traction_limited: bool = False
-
-
-class ComputedTorquePD:
-    """World-frame PD plus model feed-forward, mapped to voltages through H^-T.
-
-    Wanted generalised force F = M (xi_d_ddot - kp e - kd e_dot) + r^-2 H^T I_b H xi_dot
-    (h is ignored); wheel forces f = H^-T F from (7); voltages u_i = (r f_i + b_i w_i)/a_i
-    from (9)-(10).  rho follows (15) with Case 1's constants so the funnel is checked.
-    """
-
-    def __init__(self, p: PlantParams | None = None, kp: float = 25.0, kd: float = 10.0,
-                 nan_after: float | None = None) -> None:
-        self.p = p if p is not None else PlantParams()
-        self.kp, self.kd = kp, kd
-        self.nan_after = nan_after
-        self.seen: list[tuple[Vec3, Vec3]] = []
-
-    def step(self, t: float, xi: Vec3, xi_dot: Vec3, xi_d: Vec3, xi_d_dot: Vec3,
-             xi_d_ddot: Vec3) -> DummyOut:
-        p = self.p
-        self.seen.append((xi, xi_dot))
-        e = (xi[0] - xi_d[0], xi[1] - xi_d[1], xi[2] - xi_d[2])
-        ed = (xi_dot[0] - xi_d_dot[0], xi_dot[1] - xi_d_dot[1], xi_dot[2] - xi_d_dot[2])
-        acc = [xi_d_ddot[i] - self.kp * e[i] - self.kd * ed[i] for i in range(3)]
-        F = (p.m * acc[0], p.m * acc[1], p.J * acc[2])
-        u = []
-        for i, ph in enumerate(PHI):
-            s, c = math.sin(xi[2] + ph), math.cos(xi[2] + ph)
-            f = (2.0 / 3.0) * (-s * F[0] + c * F[1] + F[2] / (2.0 * p.l))
-            om = (-s * xi_dot[0] + c * xi_dot[1] + p.l * xi_dot[2]) / p.r
-            u.append((p.r * f + p.b[i] * om) / p.a[i])
-        if self.nan_after is not None and t > self.nan_after:
-            u[1] = float("nan")
-        r = 0.45 * math.exp(-0.5 * t) + 0.05
-        rho = (r, r, r)
-        viol = any(abs(x) >= r for x in e)
-        uu = (u[0], u[1], u[2])
-        z = (0.0, 0.0, 0.0)
-        return DummyOut(uu, uu, z, 1.0, ed, e, e, rho, 4.0, z, z, False, viol, False)
+from tests.dummy_controller import ComputedTorquePD
 
 
 def test_tracks_the_paper_circle_and_fills_arrays() -> None:
@@ -169,46 +110,3 @@ def test_npz_roundtrip(tmp_path: Path) -> None:
     assert back.metrics == res.metrics
     assert back.label == "case 1" and back.rate_hz == 100.0 and back.completed
     assert back.meta["duration"] == 0.5
-
-
-def test_progress_bar_modes(capsys: pytest.CaptureFixture[str]) -> None:
-    buf = io.StringIO()
-    bar = Progress(1000, enabled=True, stream=buf, refresh=0.0)
-    for k in range(0, 1001, 100):
-        bar.update(k)
-    bar.close()
-    out = buf.getvalue()
-    assert "100.0%" in out and "ETA" in out and out.endswith("\n")
-
-    quiet = io.StringIO()  # not a TTY -> automatic mode stays silent
-    bar = Progress(1000, enabled=None, stream=quiet)
-    assert bar.next_check > 1000
-    bar.update(500)
-    bar.close()
-    assert quiet.getvalue() == ""
-
-    off = io.StringIO()
-    bar = Progress(10, enabled=False, stream=off)
-    bar.update(5)
-    bar.close()
-    assert off.getvalue() == ""
-    assert format_seconds(75.2) == "1:15" and format_seconds(3725) == "1:02:05"
-
-    simulate(ComputedTorquePD(), duration=0.2, rate_hz=1000.0, progress=True)
-    assert "100.0%" in capsys.readouterr().err
-    simulate(ComputedTorquePD(), duration=0.2, rate_hz=1000.0)
-    assert capsys.readouterr().err == ""
-
-
-def test_paper_figures_are_written(tmp_path: Path) -> None:
-    from omrctl.view.plots import paper_figures
-
-    c1 = simulate(ComputedTorquePD(), duration=2.0, rate_hz=200.0, progress=False,
-                  label="case 1")
-    c2 = simulate(ComputedTorquePD(kp=64.0, kd=16.0), duration=2.0, rate_hz=200.0,
-                  progress=False, label="case 2")
-    paths = paper_figures(c1, c2, tmp_path / "figs", dpi=60)
-    assert [p.name for p in paths] == [f"fig{i}.png" for i in range(3, 9)]
-    for p in paths:
-        data = p.read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000

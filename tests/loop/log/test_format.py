@@ -17,7 +17,7 @@ from omrctl.studies.identify import PlanSpec, plan
 from omrctl.loop.log import COLUMNS, Log, LogError, Playback, RawTap, SensorSpec, log_of_run, read_log, write_log
 from omrctl.world.plant import Plant, PlantParams
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _excitation_log(seconds: float, spec: SensorSpec) -> Log:

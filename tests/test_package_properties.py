@@ -412,7 +412,7 @@ def test_restore_takes_exactly_the_finite_snapshots_within_the_limits(
         assert target.snapshot() == before
         return
     # Finite but beyond a limit of the parameters: a held voltage beyond u_max, a clock no
-    # later step can follow (tests/test_strict_snapshot.py has the rest).
+    # later step can follow (tests/test_package_strict_snapshot.py has the rest).
     if (key == "u_prev" and abs(value) > p.u_max) or (key == "t_prev" and abs(value) > 2.0**52 * p.dt_max):
         with pytest.raises(ValueError, match=re.escape(f"snapshot `{key}`")):
             target.restore(snap)

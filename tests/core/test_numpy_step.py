@@ -30,7 +30,7 @@ from omrctl.world.plant import Plant, PlantBank
 from omrctl.world.references import Circle
 from omrctl.core.numpy_step import NumpyBank, NumpyController, NumpyOutput
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # the outputs by kind, from the core's output table (the bindings' Output.schema())
 OUTPUTS = omrctl.Output.schema()
