@@ -135,7 +135,7 @@ def test_without_wheel_forces_the_payload_conserves_both_momenta() -> None:
 
 def test_on_a_slope_the_robot_rolls_down_at_the_back_emf_terminal_velocity() -> None:
     """Equal motors, u = 0, h = 0: the downhill force m g sin(alpha) balances the back-EMF
-    drag 1.5 b v / r^2 (as a constant disturbance does, tests/world/test_plant.py)."""
+    drag 1.5 b v / r^2 (as a constant disturbance does, tests/world/plant/test_scalar.py)."""
     slope = Slope(angle=math.radians(5.0), direction=math.pi / 2)
     plant = Plant(EQUAL, h=None, options=PlantOptions(slope=slope))
     plant.advance((0.0, 0.0, 0.0), 30.0)

@@ -39,7 +39,7 @@ Eliminating p_ddot, with ``A = Q_xy + m' theta_dot^2 q``::
 
 With ``c = 0`` this is (11) with ``M = diag(m', m', J_c)``.  Without friction and with
 u = 0, ``dT/dt = Q . xi_dot = -sum_i b_i omega_i^2`` and, with b -> 0, the centre of
-mass moves at constant velocity and ``theta_dot`` is constant (tests/world/test_plant.py).
+mass moves at constant velocity and ``theta_dot`` is constant (tests/world/plant/test_scalar.py).
 
 *Slope.*  Gravity's in-plane part ``g_par = g sin(alpha) (cos beta, sin beta)`` acts at
 the centre of mass: ``Q_xy += m' g_par`` and ``Q_theta += m' (q x g_par)``.

@@ -1,4 +1,5 @@
-"""Tests of the OMR plant (11) with the DC-motor model (9): structure, energy, RK4."""
+"""The OMR plant (11) with the DC-motor model (9), one robot (omrctl.world.plant.scalar):
+structure, energy, RK4 (omrctl.world.plant.dynamics through it)."""
 
 from __future__ import annotations
 
@@ -11,21 +12,13 @@ import numpy.typing as npt
 import pytest
 
 from omrctl.world.plant import (
-    DelayLine,
     Nonlinearity,
     Plant,
-    PlantBank,
     PlantParams,
-    SensorNoise,
     Vec3,
     Vec3Like,
-    WheelSpeedNoise,
     h_matrix,
-    h_matrix_inv,
     section4_h,
-    section4_h_array,
-    velocity_from_wheel_speeds,
-    wheel_speeds,
 )
 
 EQUAL = PlantParams(a=(0.3, 0.3, 0.3), b=(0.015, 0.015, 0.015))
@@ -79,31 +72,6 @@ def test_acceleration_matches_matrix_form_of_eq11(seed: int) -> None:
     np.testing.assert_allclose(
         disturbed.acceleration(u), accel_reference(p, xi, xid, u, d=d), rtol=1e-12, atol=1e-12
     )
-
-
-def test_section4_h_values_and_array_version() -> None:
-    xi, xid = (0.3, -0.2, 0.5), (0.1, 0.4, -0.3)
-    z1, z2, z3 = xi
-    d1, d2, _ = xid
-    expect = (
-        z2 * z3 * math.cos(z1 + d1 + d2 * z3),
-        math.sin(z1 + 2) * z2 + z3 * math.cos(z2 + d1) + d2 * z3,
-        z1 * d2 * z3 / (2 + math.sin(z1 * d2 + z3 + 2)),
-    )
-    assert section4_h(xi, xid) == pytest.approx(expect, rel=1e-15)
-    arr = section4_h_array(np.array([xi, xi]), np.array([xid, xid]))
-    np.testing.assert_allclose(arr, [expect, expect], rtol=1e-14)
-
-
-def test_h_inverse_closed_form_eq7_and_wheel_speed_roundtrip() -> None:
-    rng = np.random.default_rng(5)
-    for theta in rng.uniform(-4, 4, 5):
-        H = h_matrix(theta, 0.4)
-        np.testing.assert_allclose(h_matrix_inv(theta, 0.4), np.linalg.inv(H), atol=1e-12)
-        xid = rng.normal(size=3)
-        om = wheel_speeds(theta, xid, 0.05, 0.4)
-        np.testing.assert_allclose(om, H @ xid / 0.05, atol=1e-12)
-        np.testing.assert_allclose(velocity_from_wheel_speeds(theta, om, 0.05, 0.4), xid, atol=1e-12)
 
 
 def test_back_emf_dissipates_energy_with_zero_input() -> None:
@@ -210,64 +178,3 @@ def test_voltage_drives_expected_direction() -> None:
     acc = plant.acceleration((1.0, 1.0, 1.0))
     assert abs(acc[0]) < 1e-12 and abs(acc[1]) < 1e-12
     assert acc[2] == pytest.approx(EQUAL.l * 3 * EQUAL.a[0] / EQUAL.r / EQUAL.J)
-
-
-def test_plant_bank_matches_scalar_plants() -> None:
-    rng = np.random.default_rng(3)
-    params = [PlantParams().perturbed(rng) for _ in range(4)]
-    xi0 = rng.uniform(-0.3, 0.3, (4, 3))
-    v0 = rng.uniform(-0.3, 0.3, (4, 3))
-    u = rng.uniform(-3, 3, (4, 3))
-    bank = PlantBank(params)
-    bank.reset(xi0, v0)
-    singles = [Plant(p, xi0=xi0[i], xi_dot0=v0[i]) for i, p in enumerate(params)]
-    for _ in range(200):
-        bank.advance(u, 1e-3)
-        for i, s in enumerate(singles):
-            s.advance(u[i].tolist(), 1e-3)
-    np.testing.assert_allclose(bank.xi, [s.xi for s in singles], rtol=1e-11, atol=1e-12)
-    np.testing.assert_allclose(bank.xi_dot, [s.xi_dot for s in singles], rtol=1e-11, atol=1e-12)
-    np.testing.assert_allclose(
-        bank.wheel_speeds(), [s.wheel_speeds() for s in singles], rtol=1e-11, atol=1e-12
-    )
-    assert bank.t == pytest.approx(0.2)
-
-
-def test_perturbed_params_bounds_and_determinism() -> None:
-    base = PlantParams()
-    a = base.perturbed(42, spread=0.3)
-    b = base.perturbed(np.random.default_rng(42), spread=0.3)
-    assert a == b
-    assert a != base
-    assert a.r == base.r and a.l == base.l  # geometry exact by default
-    for name in ("m", "J"):
-        assert 0.7 * getattr(base, name) <= getattr(a, name) <= 1.3 * getattr(base, name)
-    for name in ("a", "b"):
-        for x, x0 in zip(getattr(a, name), getattr(base, name)):
-            assert 0.7 * x0 <= x <= 1.3 * x0
-    g = base.perturbed(1, names=("l",))
-    assert g.m == base.m and g.l != base.l
-    s = base.scaled({"m": 2.0, "a": (1.0, 0.5, 2.0)})
-    assert s.m == 20.0 and s.a == pytest.approx((0.2, 0.15, 0.8))
-    with pytest.raises(KeyError):
-        base.scaled({"q": 1.0})
-    with pytest.raises(ValueError):
-        PlantParams(m=-1.0)
-
-
-def test_sensor_noise_statistics_and_delay_line() -> None:
-    noise = SensorNoise(sigma_xi=(0.01, 0.02, 0.0), sigma_xi_dot=0.1, seed=0)
-    samples = np.array([sum(noise((1.0, 2.0, 3.0), (0.0, 0.0, 0.0)), ()) for _ in range(20000)])
-    np.testing.assert_allclose(samples.mean(axis=0), [1, 2, 3, 0, 0, 0], atol=4e-3)
-    np.testing.assert_allclose(samples.std(axis=0), [0.01, 0.02, 0.0, 0.1, 0.1, 0.1], rtol=0.03)
-
-    enc = WheelSpeedNoise(sigma_omega=0.0)
-    xi, xid = (0.1, 0.2, 0.9), (0.3, -0.1, 0.2)
-    m_xi, m_xid = enc(xi, xid)
-    assert m_xi == xi
-    np.testing.assert_allclose(m_xid, xid, atol=1e-12)
-
-    line: DelayLine[int] = DelayLine(2)
-    assert [line.push(k) for k in range(5)] == [0, 0, 0, 1, 2]
-    passthrough: DelayLine[int] = DelayLine(0)
-    assert [passthrough.push(k) for k in range(3)] == [0, 1, 2]

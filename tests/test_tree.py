@@ -1,0 +1,119 @@
+"""The tests mirror the package: every module python/omrctl/<path>/<name>.py has its tests in
+tests/<path>/test_<name>.py (docs/ARCHITECTURE.md, "Tests mirror the layers"). A module with
+no file there fails this test unless it is listed below with the reason."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "python" / "omrctl"
+TESTS = ROOT / "tests"
+
+# Modules whose tests live elsewhere on purpose, each with where and why.
+TESTED_ELSEWHERE = {
+    # `python -m omrctl` is app.cli's main; tests/app/test_cli_strict_files.py runs it.
+    "__main__.py",
+    # the pre-layer import paths, a shim; tests/loop/test_engine.py imports one and sees the warning.
+    "_deprecated.py",
+    # type aliases only, no behaviour: mypy --strict over the package is its check.
+    "core/_typing.py",
+}
+
+# Modules with no test file of their own yet: exercised through their package's facade test
+# (tests/<path>/test_<package>.py), the file named beside them, or their callers' tests, not
+# yet split out by module. The list may only shrink: a module here that gains its mirrored
+# file fails the second test below until it is taken off.
+NOT_YET_MIRRORED = {
+    "app/animate_command.py",  # tests/view/test_animate.py
+    "app/identify_cli.py",  # tests/studies/test_identify.py
+    "app/one_run.py",  # tests/app/test_cli.py
+    "core/defaults.py",
+    "core/machine.py",
+    "core/numpy_law.py",  # tests/core/test_numpy_step.py
+    "core/presets.py",  # tests/core/test_params_io.py
+    "loop/log/raw.py",  # tests/loop/log/test_format.py
+    "loop/log/signals.py",  # tests/loop/log/test_format.py
+    "loop/protocols.py",  # tests/test_package_output_lists.py
+    "loop/record.py",  # tests/loop/test_engine.py
+    "loop/result.py",  # tests/loop/test_engine_dummy.py
+    "studies/eval/claims.py",  # tests/studies/test_eval.py, for all of studies/eval
+    "studies/eval/distributed.py",
+    "studies/eval/draws.py",
+    "studies/eval/figures.py",
+    "studies/eval/jobs.py",
+    "studies/eval/report.py",
+    "studies/eval/runner.py",
+    "studies/eval/spec.py",
+    "studies/eval/stats.py",
+    "studies/eval/tables.py",
+    "studies/eval/targets.py",
+    "studies/faults/figures.py",  # tests/studies/test_faults.py, for all of studies/faults
+    "studies/faults/hooks.py",
+    "studies/faults/runs.py",
+    "studies/faults/study.py",
+    "studies/fil/link.py",  # tests/studies/fil/test_driver.py and test_verdict.py
+    "studies/fil/loopback.py",
+    "studies/fil/record.py",
+    "studies/fil/wire.py",  # tests/studies/fil/test_codec.py
+    "studies/identify/figures.py",  # tests/studies/test_identify.py, for all of studies/identify
+    "studies/identify/fit.py",
+    "studies/identify/grip.py",
+    "studies/identify/plan.py",
+    "studies/identify/study.py",
+    "studies/mujoco_bench.py",
+    "studies/mujoco_study.py",
+    "studies/traction_study.py",
+    "view/_plotting.py",  # tests/view/test_plots.py
+    "view/log_plot.py",
+    "view/render.py",  # tests/view/test_animate.py
+    "world/actuators.py",
+    "world/estimation.py",  # tests/studies/test_estimation_study.py
+    "world/plant/dynamics.py",  # tests/world/plant/test_scalar.py, through Plant
+}
+
+
+def mirrored_test(module: Path, package: Path, tests: Path) -> Path:
+    """The test file of `module` (a path under `package`): same folders, `test_` prefix."""
+    rel = module.relative_to(package)
+    return tests / rel.parent / f"test_{rel.name}"
+
+
+def unmirrored(package: Path, tests: Path, allowed: set[str]) -> list[str]:
+    """Modules of `package` (package `__init__.py` files aside: they re-export) with no test
+    file at their mirrored path under `tests` and not in `allowed`."""
+    missing = []
+    for module in sorted(package.rglob("*.py")):
+        rel = module.relative_to(package).as_posix()
+        if module.name == "__init__.py" or rel in allowed:
+            continue
+        if not mirrored_test(module, package, tests).is_file():
+            missing.append(rel)
+    return missing
+
+
+def test_every_module_has_its_test_file_at_the_mirrored_path() -> None:
+    missing = unmirrored(PACKAGE, TESTS, TESTED_ELSEWHERE | NOT_YET_MIRRORED)
+    assert missing == [], f"modules without tests/<path>/test_<name>.py: {missing}"
+
+
+def test_the_lists_name_existing_modules_and_the_backlog_only_shrinks() -> None:
+    modules = {m.relative_to(PACKAGE).as_posix() for m in PACKAGE.rglob("*.py")}
+    assert TESTED_ELSEWHERE.isdisjoint(NOT_YET_MIRRORED)
+    assert (TESTED_ELSEWHERE | NOT_YET_MIRRORED) <= modules
+    split_out = sorted(m for m in NOT_YET_MIRRORED if mirrored_test(PACKAGE / m, PACKAGE, TESTS).is_file())
+    assert split_out == [], f"these now have their mirrored test file, take them off NOT_YET_MIRRORED: {split_out}"
+
+
+def test_the_check_sees_a_module_without_its_test_file(tmp_path: Path) -> None:
+    package, tests = tmp_path / "pkg", tmp_path / "tests"
+    for rel in ("__init__.py", "a.py", "sub/__init__.py", "sub/b.py", "sub/c.py", "d.py"):
+        (package / rel).parent.mkdir(parents=True, exist_ok=True)
+        (package / rel).write_text("")
+    for rel in ("test_a.py", "sub/test_b.py", "test_c.py"):  # c's test is not at its mirrored path
+        (tests / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tests / rel).write_text("")
+    assert unmirrored(package, tests, set()) == ["d.py", "sub/c.py"]
+    assert unmirrored(package, tests, {"d.py"}) == ["sub/c.py"]
+    (tests / "sub" / "test_c.py").write_text("")
+    assert unmirrored(package, tests, {"d.py"}) == []
