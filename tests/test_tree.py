@@ -26,7 +26,6 @@ TESTED_ELSEWHERE = {
 # file fails the second test below until it is taken off.
 NOT_YET_MIRRORED = {
     "app/animate_command.py",  # tests/view/test_animate.py
-    "app/identify_cli.py",  # tests/studies/test_identify.py
     "app/one_run.py",  # tests/app/test_cli.py
     "core/defaults.py",
     "core/machine.py",
@@ -56,16 +55,12 @@ NOT_YET_MIRRORED = {
     "studies/fil/loopback.py",
     "studies/fil/record.py",
     "studies/fil/wire.py",  # tests/studies/fil/test_codec.py
-    "studies/identify/figures.py",  # tests/studies/test_identify.py, for all of studies/identify
-    "studies/identify/fit.py",
-    "studies/identify/grip.py",
-    "studies/identify/plan.py",
-    "studies/identify/study.py",
+    "studies/identify/figures.py",  # tests/app/test_identify_cli.py (fit --figure)
+    "studies/identify/study.py",  # tests/studies/identify (its excite, noisy_log, differentiated_fit)
     "studies/mujoco_bench.py",
     "studies/mujoco_study.py",
     "studies/traction_study.py",
     "view/_plotting.py",  # tests/view/test_plots.py
-    "view/log_plot.py",
     "view/render.py",  # tests/view/test_animate.py
     "world/actuators.py",
     "world/estimation.py",  # tests/studies/test_estimation_study.py
