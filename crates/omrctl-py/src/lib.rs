@@ -16,7 +16,7 @@
 //! The modules depend one way, each only on those below it: [`errors`], [`scalar`],
 //! [`convert`], [`kinds`], [`model`], [`params`], [`estimator`], [`timed`] (a controller
 //! with the Python-side clock), [`snapshot`], [`controller`], [`bank`]
-//! (`tests/test_binding_layers.py` checks it).
+//! (`tests/test_package_binding_layers.py` checks it).
 
 // No Rust panic may cross into Python: no unwrap/expect, no panicking macro, no slice
 // index that can fail (tests/test_package_bank_limits.py checks that these stay denied).

@@ -1,5 +1,5 @@
 //! The cross-language golden file `tests/golden/plant11.json`, written from this test bed
-//! and read by both test suites (`tests/test_golden.py` on the Python side):
+//! and read by both test suites (`tests/test_package_golden.py` on the Python side):
 //!
 //! - `plant`: plant (11) (Section 4's robot and h, [`Plant::default`]) from ξ(0) = (0.1,
 //!   0.1, 0.1), ξ̇(0) = 0, under a fixed voltage sequence held for 10 ms each; its states,
