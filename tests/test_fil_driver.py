@@ -17,11 +17,13 @@ pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not install
 import omrctl
 from omrctl.studies.fil.codec import (
     DUTY_FULL,
+    TRAJ_CIRCLE,
     ActuatorFrame,
     CommandFrame,
     FrameReader,
     HelloFrame,
     SensorFrame,
+    SensorTrajFrame,
     TickFrame,
     encode,
 )
@@ -62,7 +64,7 @@ def test_a_clean_run_holds_the_funnel_one_frame_each_way_per_period(tmp_path: Pa
     assert len(out) == cfg.periods
     for k in (0, 700, 1500):
         frames = [f for f, _ in FrameReader().feed(out[k])]
-        assert isinstance(frames[0], SensorFrame) and frames[0].seq == k
+        assert isinstance(frames[0], SensorTrajFrame) and frames[0].seq == frames[0].k == k
         assert frames[1] == TickFrame(k)
         assert out[k].endswith(b"\x00\x00" + encode(TickFrame(k)))
     back = b"".join(data for kind, data in records if kind is Record.FROM_FIRMWARE)
@@ -72,7 +74,9 @@ def test_a_clean_run_holds_the_funnel_one_frame_each_way_per_period(tmp_path: Pa
 
 
 def test_the_reference_of_each_period_is_the_circle_at_its_time(tmp_path: Path) -> None:
-    cfg = FilConfig(duration=0.2)
+    """Explicit (SENSOR) when asked for or for any other reference; the default circle as
+    the trajectory choice with its period (SENSOR_TRAJ), the loopback then steps on it."""
+    cfg = FilConfig(duration=0.2, onboard_reference=False)
     run(cfg, tmp_path / "w.bin")
     out = [d for kind, d in read_wire(tmp_path / "w.bin") if kind is Record.TO_FIRMWARE]
     frame = FrameReader().feed(out[150])[0][0]
@@ -81,6 +85,18 @@ def test_the_reference_of_each_period_is_the_circle_at_its_time(tmp_path: Path) 
     assert np.allclose(frame.q_d, want[0], atol=1e-7) and np.allclose(frame.ddq_d, want[2], atol=1e-7)
     assert frame.fix is None  # 50 Hz fixes: none at period 150
     assert FrameReader().feed(out[160])[0][0].fix is not None  # type: ignore[union-attr]
+    log = WireLog(tmp_path / "o.bin")
+    run_lockstep(loopback(cfg), cfg, wire=log, reference=omrctl.Circle(radius=0.4), progress=False)
+    log.close()
+    other = [d for kind, d in read_wire(tmp_path / "o.bin") if kind is Record.TO_FIRMWARE]
+    assert isinstance(FrameReader().feed(other[150])[0][0], SensorFrame)
+    on_board = FilConfig(duration=0.2)
+    trace = run(on_board, tmp_path / "b.bin")
+    out = [d for kind, d in read_wire(tmp_path / "b.bin") if kind is Record.TO_FIRMWARE]
+    frame = FrameReader().feed(out[150])[0][0]
+    assert isinstance(frame, SensorTrajFrame) and (frame.traj, frame.k) == (TRAJ_CIRCLE, 150)
+    assert len(FrameReader().feed(out[150])[0][1]) == len(FrameReader().feed(other[150])[0][1]) - 31
+    assert trace.completed and np.abs(trace.duty).max() > 0
 
 
 def test_a_silent_firmware_gives_a_verdict_not_a_hang() -> None:

@@ -20,6 +20,7 @@
 pub mod cobs;
 pub mod device;
 pub mod snap;
+pub mod traj;
 pub mod wire;
 
 pub use device::{Device, Rx, Tx};

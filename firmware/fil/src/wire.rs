@@ -7,6 +7,9 @@ use omrctl_core::crc::Crc32;
 
 /// host → firmware: one period's sensor readings and reference.
 pub const SENSOR: u8 = 0x01;
+/// host → firmware: one period's sensor readings and a trajectory choice with the
+/// period index since its start; the firmware computes the reference ([`crate::traj`]).
+pub const SENSOR_TRAJ: u8 = 0x02;
 /// host → firmware: the control period's timer interrupt in lockstep mode.
 pub const TICK: u8 = 0x03;
 /// host → firmware: a command (`op`).
@@ -22,6 +25,8 @@ pub const HEADER: usize = 3;
 pub const CRC: usize = 4;
 /// Body bytes of a SENSOR frame.
 pub const SENSOR_BODY: usize = 65;
+/// Body bytes of a SENSOR_TRAJ frame: enc, gyro, fix_valid, fix, traj u8, k u32.
+pub const SENSOR_TRAJ_BODY: usize = 34;
 /// Body bytes of an ACTUATOR frame.
 pub const ACTUATOR_BODY: usize = 18;
 /// Body bytes of a HELLO frame (boot, version, impl, case).
@@ -68,6 +73,20 @@ pub struct Sensor {
     pub q_d: [f32; 3],
     pub dq_d: [f32; 3],
     pub ddq_d: [f32; 3],
+}
+
+/// One SENSOR_TRAJ frame's contents (the host's side; the firmware parses it into a
+/// [`Sensor`] with the reference computed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorTraj {
+    pub seq: u16,
+    pub enc: [i32; 3],
+    pub gyro: f32,
+    pub fix: Option<[f32; 3]>,
+    /// The trajectory choice ([`crate::traj::TRAJ_CIRCLE`]).
+    pub traj: u8,
+    /// Periods since the trajectory's start: t = k · 1 ms.
+    pub k: u32,
 }
 
 /// One ACTUATOR frame's contents.
@@ -136,6 +155,15 @@ pub fn crc32(bytes: &[u8]) -> u32 {
     c.finish()
 }
 
+/// The optional pose fix of a SENSOR or SENSOR_TRAJ body at `b`.
+fn fix_of(p: &[u8], b: usize) -> Result<Option<[f32; 3]>, FrameError> {
+    match p.get(b + 16).copied() {
+        Some(0) => Ok(None),
+        Some(1) => Ok(Some(f3(p, b + 17))),
+        _ => Err(FrameError::Field),
+    }
+}
+
 /// Parses one COBS-decoded payload (host → firmware).
 pub fn parse_host(p: &[u8]) -> Result<HostFrame, FrameError> {
     if p.len() < HEADER + CRC {
@@ -151,11 +179,7 @@ pub fn parse_host(p: &[u8]) -> Result<HostFrame, FrameError> {
     let b = HEADER;
     match (kind, body) {
         (SENSOR, SENSOR_BODY) => {
-            let fix = match p.get(b + 16).copied() {
-                Some(0) => None,
-                Some(1) => Some(f3(p, b + 17)),
-                _ => return Err(FrameError::Field),
-            };
+            let fix = fix_of(p, b)?;
             Ok(HostFrame::Sensor(Sensor {
                 seq,
                 enc: [0, 1, 2].map(|i| le32(p, b + 4 * i) as i32),
@@ -164,6 +188,22 @@ pub fn parse_host(p: &[u8]) -> Result<HostFrame, FrameError> {
                 q_d: f3(p, b + 29),
                 dq_d: f3(p, b + 41),
                 ddq_d: f3(p, b + 53),
+            }))
+        }
+        (SENSOR_TRAJ, SENSOR_TRAJ_BODY) => {
+            let fix = fix_of(p, b)?;
+            let traj = p.get(b + 29).copied().unwrap_or(0);
+            let Some([q_d, dq_d, ddq_d]) = crate::traj::reference(traj, le32(p, b + 30)) else {
+                return Err(FrameError::Field);
+            };
+            Ok(HostFrame::Sensor(Sensor {
+                seq,
+                enc: [0, 1, 2].map(|i| le32(p, b + 4 * i) as i32),
+                gyro: f32::from_bits(le32(p, b + 12)),
+                fix,
+                q_d,
+                dq_d,
+                ddq_d,
             }))
         }
         (TICK, 0) => Ok(HostFrame::Tick { seq }),
@@ -256,6 +296,24 @@ pub fn sensor_payload(s: &Sensor, buf: &mut [u8]) -> usize {
     w.finish()
 }
 
+/// The payload of a SENSOR_TRAJ frame into `buf`; its length (the host's side).
+pub fn sensor_traj_payload(s: &SensorTraj, buf: &mut [u8]) -> usize {
+    let mut w = Put { buf, n: 0 };
+    w.bytes(&[SENSOR_TRAJ]);
+    w.bytes(&s.seq.to_le_bytes());
+    for e in s.enc {
+        w.bytes(&e.to_le_bytes());
+    }
+    w.bytes(&s.gyro.to_bits().to_le_bytes());
+    w.bytes(&[s.fix.is_some() as u8]);
+    for x in s.fix.unwrap_or([0.0; 3]) {
+        w.bytes(&x.to_bits().to_le_bytes());
+    }
+    w.bytes(&[s.traj]);
+    w.bytes(&s.k.to_le_bytes());
+    w.finish()
+}
+
 /// The payload of a TICK or COMMAND frame (`op` = None for TICK); its length.
 pub fn tick_payload(seq: u16, op: Option<u8>, buf: &mut [u8]) -> usize {
     let mut w = Put { buf, n: 0 };
@@ -300,6 +358,7 @@ pub fn parse_actuator(p: &[u8]) -> Result<Option<Actuator>, FrameError> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
 
     fn sensor() -> Sensor {
@@ -343,6 +402,63 @@ mod tests {
         let n = tick_payload(8, Some(9), &mut buf);
         assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field), "unknown op");
     }
+
+    fn traj() -> SensorTraj {
+        SensorTraj {
+            seq: 0x0102,
+            enc: [7, -8, 9],
+            gyro: 0.5,
+            fix: Some([1.0, 2.0, -3.0]),
+            traj: crate::traj::TRAJ_CIRCLE,
+            k: 1234,
+        }
+    }
+
+    /// A fixed vector of the kind (the Python codec's test holds the same bytes), its
+    /// parse into the reference computed on board, and the refusals.
+    #[test]
+    fn sensor_traj_frames_carry_the_choice_and_its_time() {
+        let mut buf = [0u8; 96];
+        let n = sensor_traj_payload(&traj(), &mut buf);
+        assert_eq!(n, HEADER + SENSOR_TRAJ_BODY + CRC);
+        let mut f = [0u8; MAX_FRAME];
+        let m = frame(&buf[..n], &mut f);
+        let hex: std::string::String = f[..m].iter().map(|b| std::format!("{b:02x}")).collect();
+        assert_eq!(hex, SENSOR_TRAJ_VECTOR);
+        let [q_d, dq_d, ddq_d] = crate::traj::reference(1, 1234).unwrap();
+        let want = Sensor {
+            seq: 0x0102,
+            enc: [7, -8, 9],
+            gyro: 0.5,
+            fix: Some([1.0, 2.0, -3.0]),
+            q_d,
+            dq_d,
+            ddq_d,
+        };
+        assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Sensor(want)));
+        for t in [0u8, 2, 0xFF] {
+            let n = sensor_traj_payload(&SensorTraj { traj: t, ..traj() }, &mut buf);
+            assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field), "traj {t}");
+        }
+        for bad_fix in [2u8, 0xFF] {
+            let n = sensor_traj_payload(&traj(), &mut buf);
+            buf[HEADER + 16] = bad_fix;
+            let c = crc32(&buf[..n - CRC]);
+            buf[n - CRC..n].copy_from_slice(&c.to_le_bytes());
+            assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field));
+        }
+        for i in 0..n {
+            for bit in 0..8 {
+                let n = sensor_traj_payload(&traj(), &mut buf);
+                buf[i] ^= 1 << bit;
+                assert!(parse_host(&buf[..n]).is_err(), "byte {i} bit {bit}");
+            }
+        }
+    }
+
+    /// The wire bytes of [`traj`]'s frame, COBS and delimiter included.
+    pub(crate) const SENSOR_TRAJ_VECTOR: &str =
+        "0502020107010106f8ffffff090101010101033f010103803f01010240010640c001d2040105b84a8f9000";
 
     #[test]
     fn every_single_bit_flip_is_caught() {

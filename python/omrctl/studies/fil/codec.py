@@ -1,5 +1,5 @@
 """The frames of the firmware-in-the-loop link (docs/firmware.md, "The link"): COBS
-delimiting, the CRC-32 and the five kinds.
+delimiting, the CRC-32 and the six kinds.
 
 A frame on the wire is ``COBS(payload) 0x00``; ``payload = header | body | crc`` with the
 header ``kind u8, seq u16`` and ``crc = CRC-32/IEEE(header | body)`` (zlib's), all little
@@ -29,6 +29,7 @@ __all__ = [
     "HelloFrame",
     "Kind",
     "SensorFrame",
+    "SensorTrajFrame",
     "Status",
     "TickFrame",
     "cobs_decode",
@@ -46,6 +47,10 @@ COBS_OVERHEAD: Final = 1
 DUTY_FULL: Final = 32767
 """A duty of +-1 in Q15: ``u_i = duty_i * u_max / DUTY_FULL`` volts."""
 
+TRAJ_CIRCLE: Final = 1
+"""SENSOR_TRAJ choice: Section 4's circle ``Circle()`` (``0.5 [cos 0.4t, sin 0.4t, 0]``),
+computed on board in f32 at ``t = k / 1000``."""
+
 OP_FORGET_SNAPSHOT: Final = 1
 """COMMAND op: forget the kept snapshot, so the next reset is a cold start."""
 
@@ -54,6 +59,7 @@ class Kind(IntEnum):
     """The frame kinds: 0x0_ host -> firmware, 0x8_ firmware -> host."""
 
     SENSOR = 0x01
+    SENSOR_TRAJ = 0x02
     TICK = 0x03
     COMMAND = 0x04
     ACTUATOR = 0x81
@@ -79,6 +85,7 @@ class DecodeError(ValueError):
 _HEADER = struct.Struct("<BH")
 _CRC = struct.Struct("<I")
 _SENSOR = struct.Struct("<3if B3f 3f3f3f")
+_SENSOR_TRAJ = struct.Struct("<3if B3f BI")
 _ACTUATOR = struct.Struct("<H3hHfHH")
 _HELLO = struct.Struct("<BBBB")
 _COMMAND = struct.Struct("<B")
@@ -139,6 +146,44 @@ class SensorFrame:
         return cls(
             seq, (v[0], v[1], v[2]), v[3], fix, (v[8], v[9], v[10]), (v[11], v[12], v[13]), (v[14], v[15], v[16])
         )
+
+
+@dataclass(frozen=True)
+class SensorTrajFrame:
+    """0x02 SENSOR_TRAJ: the raw sensors of one period and a trajectory choice ``traj``
+    (:data:`TRAJ_CIRCLE`) with ``k``, the periods since its start; the firmware computes
+    the reference at ``t = k`` ms itself, so the frame is 31 bytes shorter than SENSOR's."""
+
+    seq: int
+    enc: tuple[int, int, int]
+    gyro: float
+    fix: tuple[float, float, float] | None
+    traj: int
+    k: int
+
+    kind = Kind.SENSOR_TRAJ
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "enc", (_i32(self.enc[0]), _i32(self.enc[1]), _i32(self.enc[2])))
+        object.__setattr__(self, "gyro", _f32(self.gyro))
+        if self.fix is not None:
+            object.__setattr__(self, "fix", _vec3(self.fix))
+        if not 0 <= self.k <= 0xFFFF_FFFF:
+            raise ValueError(f"SENSOR_TRAJ: k must be a u32, got {self.k}")
+
+    def body(self) -> bytes:
+        fix = self.fix if self.fix is not None else (0.0, 0.0, 0.0)
+        return _SENSOR_TRAJ.pack(*self.enc, self.gyro, int(self.fix is not None), *fix, self.traj, self.k)
+
+    @classmethod
+    def parse(cls, seq: int, body: bytes) -> SensorTrajFrame:
+        v = _SENSOR_TRAJ.unpack(body)
+        if v[4] not in (0, 1):
+            raise DecodeError(f"SENSOR_TRAJ: fix_valid must be 0 or 1, got {v[4]}")
+        if v[8] != TRAJ_CIRCLE:
+            raise DecodeError(f"SENSOR_TRAJ: unknown trajectory choice traj={v[8]}")
+        fix = (v[5], v[6], v[7]) if v[4] == 1 else None
+        return cls(seq, (v[0], v[1], v[2]), v[3], fix, v[8], v[9])
 
 
 @dataclass(frozen=True)
@@ -237,10 +282,11 @@ class HelloFrame:
         return cls(seq, v[0], v[1], v[2], v[3])
 
 
-Frame = SensorFrame | TickFrame | CommandFrame | ActuatorFrame | HelloFrame
+Frame = SensorFrame | SensorTrajFrame | TickFrame | CommandFrame | ActuatorFrame | HelloFrame
 
 _PARSERS: dict[int, tuple[int, type[Frame]]] = {
     Kind.SENSOR: (_SENSOR.size, SensorFrame),
+    Kind.SENSOR_TRAJ: (_SENSOR_TRAJ.size, SensorTrajFrame),
     Kind.TICK: (0, TickFrame),
     Kind.COMMAND: (_COMMAND.size, CommandFrame),
     Kind.ACTUATOR: (_ACTUATOR.size, ActuatorFrame),

@@ -22,7 +22,17 @@ from ...core.defaults import PAPER_XI0
 from ...core.progress import Progress
 from ...world.references import Circle, Reference
 from ...world.sensors import EncoderCounts, PoseFixes, RateGyro
-from .codec import ActuatorFrame, CommandFrame, FrameReader, HelloFrame, SensorFrame, TickFrame, encode
+from .codec import (
+    TRAJ_CIRCLE,
+    ActuatorFrame,
+    CommandFrame,
+    FrameReader,
+    HelloFrame,
+    SensorFrame,
+    SensorTrajFrame,
+    TickFrame,
+    encode,
+)
 from .faults import Fate, FaultPlan, Injector
 from .link import Link
 from .wire import Record, WireLog
@@ -54,6 +64,9 @@ class FilConfig:
         seed: seed of the sensor noise (the faults have their own, in ``faults``).
         timeout: wall seconds to wait for one frame from the firmware.
         faults: the faults to inject.
+        onboard_reference: send Section 4's circle as a trajectory choice (SENSOR_TRAJ,
+            the firmware computes it) rather than explicitly (SENSOR): 31 bytes fewer a
+            period. Only for the default ``Circle()`` at 1 kHz; False is the ablation.
     """
 
     case: int = 1
@@ -68,6 +81,7 @@ class FilConfig:
     seed: int = 0
     timeout: float = 2.0
     faults: FaultPlan = field(default_factory=FaultPlan)
+    onboard_reference: bool = True
 
     def __post_init__(self) -> None:
         if self.case not in (1, 2):
@@ -178,12 +192,16 @@ class _Sensors:
             PoseFixes(cfg.fix_rate_hz, 0.0, cfg.fix_sigma, seed=cfg.seed + 2) if cfg.fix_rate_hz > 0.0 else None
         )
 
-    def frame(self, seq: int, t: float, plant: Any, ref: Reference) -> SensorFrame:
+    def frame(self, seq: int, k: int, t: float, plant: Any, ref: Reference | None) -> SensorFrame | SensorTrajFrame:
+        """Period ``k``'s SENSOR frame with ``ref`` at ``t``, or with ``ref`` None the
+        SENSOR_TRAJ frame of the circle computed on board at period ``k``."""
         counts = self.enc.read(t, plant)
         gyro = self.gyro.read(plant)
         fix = self.fixes.read(t, plant) if self.fixes is not None else None
-        q, dq, ddq = ref(t)
         pose = None if fix is None else (float(fix[0][0]), float(fix[0][1]), float(fix[0][2]))
+        if ref is None:
+            return SensorTrajFrame(seq, counts, gyro, pose, TRAJ_CIRCLE, k)
+        q, dq, ddq = ref(t)
         return SensorFrame(seq, counts, gyro, pose, q, dq, ddq)
 
 
@@ -214,6 +232,9 @@ def run_lockstep(
     trace_hellos: list[tuple[int, HelloFrame]] = []
     resets: list[tuple[int, str]] = []
     bar = Progress(n, enabled=progress, label="fil")
+    # Section 4's circle goes as a trajectory choice (SENSOR_TRAJ) unless the run asks
+    # for the explicit reference; any other reference is sent explicitly (SENSOR).
+    on_board = config.onboard_reference and reference == Circle() and config.rate_hz == 1000.0
     wall0 = time.perf_counter()
     error = _first_hello(rx, config, trace_hellos)
     k = 0
@@ -228,7 +249,7 @@ def run_lockstep(
         if not (np.isfinite(plant.xi).all() and np.isfinite(plant.xi_dot).all()):
             error = f"MuJoCo's state is not finite at period {k} (t = {k * dt:g} s)"
             break
-        frame = sensors.frame(seq, float(a["t"][k]), plant, reference)
+        frame = sensors.frame(seq, k, float(a["t"][k]), plant, None if on_board else reference)
         raw, fate = inj.apply(k, encode(frame))
         data = raw + b"\x00" + encode(TickFrame(seq))
         link.write(data)

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 from ... import _omrctl
+from ...world.references import Circle
 from .codec import (
     DUTY_FULL,
     OP_FORGET_SNAPSHOT,
@@ -23,6 +24,7 @@ from .codec import (
     FrameReader,
     HelloFrame,
     SensorFrame,
+    SensorTrajFrame,
     Status,
     TickFrame,
     encode,
@@ -129,6 +131,8 @@ class LoopbackDevice:
         for frame, _ in self._reader.feed(data):
             if isinstance(frame, SensorFrame):
                 self._sensor = frame
+            elif isinstance(frame, SensorTrajFrame):
+                self._sensor = _explicit(frame)
             elif isinstance(frame, TickFrame):
                 self._tick()
             elif isinstance(frame, CommandFrame):
@@ -220,3 +224,10 @@ class LoopbackLink:
 
     def close(self) -> None:
         """Nothing to release."""
+
+
+def _explicit(f: SensorTrajFrame) -> SensorFrame:
+    """The SENSOR frame a SENSOR_TRAJ frame stands for, with the circle in f64 rounded to
+    f32 (the firmware computes it in f32: equal within a few ulps, not bit for bit)."""
+    q, dq, ddq = Circle()(f.k / 1000.0)
+    return SensorFrame(f.seq, f.enc, f.gyro, f.fix, q, dq, ddq)
