@@ -365,3 +365,5 @@ impl Loop {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_traj;

@@ -72,6 +72,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of the faults")
     p.add_argument("--no-fixes", action="store_true", help="no pose fixes (encoders and gyro only)")
     p.add_argument(
+        "--explicit-reference",
+        action="store_true",
+        help="send the reference in every SENSOR frame instead of the circle as a trajectory choice (SENSOR_TRAJ)",
+    )
+    p.add_argument(
         "--no-watchdog", action="store_true", help="ablation: the firmware's watchdog off (stand-in and loopback only)"
     )
     p.add_argument("--drop", type=float, default=0.0, help="share of SENSOR frames dropped (0.01 = 1 %%)")
@@ -127,6 +132,7 @@ def _config(args: argparse.Namespace) -> FilConfig:
         fix_rate_hz=0.0 if args.no_fixes else 50.0,
         timeout=args.timeout,
         faults=plan,
+        onboard_reference=not args.explicit_reference,
     )
 
 
