@@ -17,7 +17,7 @@ The link (the layout is fixed; docs/firmware.md has the one full copy): every fr
 ``COBS(header | body | crc) 0x00``, header ``kind u8, seq u16``, crc CRC-32/IEEE of header
 and body, little endian.  A receiver drops any chunk that does not decode, has the wrong
 length for its kind or fails its CRC, so one corrupted byte costs one frame.  The host
-writes, each period, ``SENSOR 0x00 TICK`` (the extra 0x00 keeps a corrupted SENSOR frame
+writes, each period, ``SENSOR 0x00 TICK`` (SENSOR or SENSOR_TRAJ) (the extra 0x00 keeps a corrupted SENSOR frame
 from swallowing the TICK; faults touch SENSOR frames only) and reads one ACTUATOR frame;
 the firmware writes HELLO after every boot.  Without a valid SENSOR frame for 50 periods
 the firmware's outputs are zero (its watchdog).
@@ -25,7 +25,18 @@ the firmware's outputs are zero (its watchdog).
 
 from __future__ import annotations
 
-from .codec import ActuatorFrame, CommandFrame, Frame, FrameReader, HelloFrame, SensorFrame, TickFrame, decode, encode
+from .codec import (
+    ActuatorFrame,
+    CommandFrame,
+    Frame,
+    FrameReader,
+    HelloFrame,
+    SensorFrame,
+    SensorTrajFrame,
+    TickFrame,
+    decode,
+    encode,
+)
 from .faults import FaultPlan
 from .verdict import Verdict
 
@@ -38,6 +49,7 @@ __all__ = [
     "FrameReader",
     "HelloFrame",
     "SensorFrame",
+    "SensorTrajFrame",
     "TickFrame",
     "Verdict",
     "decode",
