@@ -95,7 +95,9 @@ def test_the_reference_of_each_period_is_the_circle_at_its_time(tmp_path: Path) 
     out = [d for kind, d in read_wire(tmp_path / "b.bin") if kind is Record.TO_FIRMWARE]
     frame = FrameReader().feed(out[150])[0][0]
     assert isinstance(frame, SensorTrajFrame) and (frame.traj, frame.k) == (TRAJ_CIRCLE, 150)
-    assert len(FrameReader().feed(out[150])[0][1]) == len(FrameReader().feed(other[150])[0][1]) - 31
+    assert (
+        len(FrameReader().feed(out[150])[0][1]) == len(FrameReader().feed(other[150])[0][1]) - 31 - 12
+    )  # no fix at 150
     assert trace.completed and np.abs(trace.duty).max() > 0
 
 

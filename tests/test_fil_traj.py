@@ -39,15 +39,18 @@ def test_the_vector_is_the_firmware_s() -> None:
     assert decode(bytes.fromhex(VECTOR)[:-1]) == _traj()
 
 
-def test_the_layout_is_34_body_bytes_31_fewer_than_sensor() -> None:
+def test_the_layout_is_34_body_bytes_31_fewer_than_sensor_22_without_a_fix() -> None:
     payload = cobs_decode(encode(_traj())[:-1])
     assert payload[0] == Kind.SENSOR_TRAJ == 0x02
     assert len(payload) == 3 + 34 + 4
     assert struct.unpack_from("<3ifB3fBI", payload, 3) == (7, -8, 9, 0.5, 1, 1.0, 2.0, -3.0, 1, 1234)
     explicit = SensorFrame(1, (7, -8, 9), 0.5, None, (0.5, 0, 0), (0, 0.2, 0), (-0.08, 0, 0))
     assert len(cobs_decode(encode(explicit)[:-1])) - len(payload) == 31
-    none = SensorTrajFrame(1, (0, 0, 0), 0.0, None, TRAJ_CIRCLE, 0)
+    none = SensorTrajFrame(1, (0, 0, 0), 0.0, None, TRAJ_CIRCLE, 7)
     assert decode(encode(none)[:-1]) == none
+    payload = cobs_decode(encode(none)[:-1])
+    assert len(payload) == 3 + 22 + 4
+    assert struct.unpack_from("<3ifBBI", payload, 3) == (0, 0, 0, 0.0, 0, 1, 7)
 
 
 def _recrc(head: bytes) -> bytes:
@@ -60,17 +63,25 @@ def test_unknown_choices_and_fix_flags_are_refused_by_name() -> None:
     for t in (0, 2, 255):
         with pytest.raises(DecodeError, match=f"unknown trajectory choice traj={t}"):
             decode(_recrc(head + body[:29] + bytes([t]) + body[30:]))
-    with pytest.raises(DecodeError, match="fix_valid must be 0 or 1, got 2"):
-        decode(_recrc(head + body[:16] + b"\x02" + body[17:]))
-    with pytest.raises(DecodeError, match="SENSOR_TRAJ: body of 33 bytes"):
+    for flag in (0, 2):
+        with pytest.raises(DecodeError, match=f"fix_valid must be 1 in a body of 34 bytes, got {flag}"):
+            decode(_recrc(head + body[:16] + bytes([flag]) + body[17:]))
+    short = SensorTrajFrame(1, (0, 0, 0), 0.0, None, TRAJ_CIRCLE, 7).body()
+    with pytest.raises(DecodeError, match="fix_valid must be 0 in a body of 22 bytes, got 1"):
+        decode(_recrc(head + short[:16] + b"\x01" + short[17:]))
+    with pytest.raises(DecodeError, match="SENSOR_TRAJ: body of 33 bytes, expected 22 or 34"):
         decode(_recrc(head + body[:-1]))
     with pytest.raises(ValueError, match="k must be a u32"):
         SensorTrajFrame(1, (0, 0, 0), 0.0, None, TRAJ_CIRCLE, -1)
 
 
-def test_any_corrupted_byte_costs_exactly_one_frame() -> None:
-    periods = [encode(_traj(k, k)) + b"\x00" + encode(TickFrame(k)) for k in range(5)]
-    n = len(encode(_traj(2, 2)))
+@pytest.mark.parametrize("fix", [(1.0, 2.0, -3.0), None])
+def test_any_corrupted_byte_costs_exactly_one_frame(fix: tuple[float, float, float] | None) -> None:
+    def traj(k: int) -> SensorTrajFrame:
+        return SensorTrajFrame(k, (7, -8, 9), 0.5, fix, TRAJ_CIRCLE, k)
+
+    periods = [encode(traj(k)) + b"\x00" + encode(TickFrame(k)) for k in range(5)]
+    n = len(encode(traj(2)))
     for pos in range(n):  # the delimiter included: the extra 0x00 keeps the TICK
         for mask in {0x01, 0x80, 0xFF, periods[2][pos]} - {0}:  # the byte's own value makes a 0x00
             bad = bytearray(periods[2])

@@ -71,30 +71,34 @@ fn sensor_traj_steps_as_the_explicit_reference_does_bit_for_bit() {
     assert!(traj.iter().all(|a| a.status & status::STALE == 0));
     // The robot at rest at the origin, the circle starting at (0.5, 0): the wheels turn.
     assert!(traj[299].duty.iter().any(|&x| x != 0));
-    assert_eq!(n_expl - n_traj, 300 * 31, "31 bytes fewer a period");
+    // 31 bytes fewer a period, 12 more without a fix (285 of the 300 periods).
+    assert_eq!(n_expl - n_traj, 300 * 31 + 285 * 12);
 }
 
 #[test]
 fn every_corrupted_byte_of_a_sensor_traj_frame_costs_exactly_that_frame() {
-    let clean = period(5, false);
-    let len = clean.iter().position(|&b| b == 0).unwrap();
-    for i in 0..=len {
-        for v in [0x00u8, 0xFF, 0x01] {
-            if clean[i] == v {
-                continue;
+    // Period 5 has no fix (22-byte body), period 20 one (34 bytes).
+    for at in [5u32, 20] {
+        let clean = period(at, false);
+        let len = clean.iter().position(|&b| b == 0).unwrap();
+        for i in 0..=len {
+            for v in [0x00u8, 0xFF, 0x01] {
+                if clean[i] == v {
+                    continue;
+                }
+                let mut kept = Retained::EMPTY;
+                let (mut d, _) = boot(&kept, true);
+                for k in 0..at {
+                    feed(&mut d, &mut kept, &period(k, false));
+                }
+                let mut bad = clean.clone();
+                bad[i] = v;
+                let out = feed(&mut d, &mut kept, &bad);
+                assert_eq!(out.len(), 1, "{at}: byte {i} = {v:#x}: the TICK survives");
+                assert_ne!(out[0].status & status::STALE, 0, "{at}: byte {i} = {v:#x}");
+                let next = feed(&mut d, &mut kept, &period(at + 1, false));
+                assert_eq!(next[0].status & status::STALE, 0, "the next frame is whole");
             }
-            let mut kept = Retained::EMPTY;
-            let (mut d, _) = boot(&kept, true);
-            for k in 0..5 {
-                feed(&mut d, &mut kept, &period(k, false));
-            }
-            let mut bad = clean.clone();
-            bad[i] = v;
-            let out = feed(&mut d, &mut kept, &bad);
-            assert_eq!(out.len(), 1, "byte {i} = {v:#x}: the TICK survives");
-            assert_ne!(out[0].status & status::STALE, 0, "byte {i} = {v:#x}");
-            let next = feed(&mut d, &mut kept, &period(6, false));
-            assert_eq!(next[0].status & status::STALE, 0, "the next frame is whole");
         }
     }
 }

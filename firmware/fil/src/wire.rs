@@ -25,8 +25,11 @@ pub const HEADER: usize = 3;
 pub const CRC: usize = 4;
 /// Body bytes of a SENSOR frame.
 pub const SENSOR_BODY: usize = 65;
-/// Body bytes of a SENSOR_TRAJ frame: enc, gyro, fix_valid, fix, traj u8, k u32.
+/// Body bytes of a SENSOR_TRAJ frame with a fix: enc, gyro, fix_valid = 1, fix, traj u8,
+/// k u32.
 pub const SENSOR_TRAJ_BODY: usize = 34;
+/// Body bytes of a SENSOR_TRAJ frame without a fix: enc, gyro, fix_valid = 0, traj, k.
+pub const SENSOR_TRAJ_BODY_NO_FIX: usize = 22;
 /// Body bytes of an ACTUATOR frame.
 pub const ACTUATOR_BODY: usize = 18;
 /// Body bytes of a HELLO frame (boot, version, impl, case).
@@ -190,10 +193,17 @@ pub fn parse_host(p: &[u8]) -> Result<HostFrame, FrameError> {
                 ddq_d: f3(p, b + 53),
             }))
         }
-        (SENSOR_TRAJ, SENSOR_TRAJ_BODY) => {
-            let fix = fix_of(p, b)?;
-            let traj = p.get(b + 29).copied().unwrap_or(0);
-            let Some([q_d, dq_d, ddq_d]) = crate::traj::reference(traj, le32(p, b + 30)) else {
+        (SENSOR_TRAJ, SENSOR_TRAJ_BODY | SENSOR_TRAJ_BODY_NO_FIX) => {
+            // The fix's 12 bytes are there exactly when fix_valid = 1.
+            let with_fix = body == SENSOR_TRAJ_BODY;
+            let fix = match (p.get(b + 16).copied(), with_fix) {
+                (Some(0), false) => None,
+                (Some(1), true) => Some(f3(p, b + 17)),
+                _ => return Err(FrameError::Field),
+            };
+            let at = if with_fix { b + 29 } else { b + 17 };
+            let traj = p.get(at).copied().unwrap_or(0);
+            let Some([q_d, dq_d, ddq_d]) = crate::traj::reference(traj, le32(p, at + 1)) else {
                 return Err(FrameError::Field);
             };
             Ok(HostFrame::Sensor(Sensor {
@@ -306,7 +316,7 @@ pub fn sensor_traj_payload(s: &SensorTraj, buf: &mut [u8]) -> usize {
     }
     w.bytes(&s.gyro.to_bits().to_le_bytes());
     w.bytes(&[s.fix.is_some() as u8]);
-    for x in s.fix.unwrap_or([0.0; 3]) {
+    for x in s.fix.iter().flatten() {
         w.bytes(&x.to_bits().to_le_bytes());
     }
     w.bytes(&[s.traj]);
@@ -440,12 +450,30 @@ mod tests {
             let n = sensor_traj_payload(&SensorTraj { traj: t, ..traj() }, &mut buf);
             assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field), "traj {t}");
         }
-        for bad_fix in [2u8, 0xFF] {
-            let n = sensor_traj_payload(&traj(), &mut buf);
+        // fix_valid must match the body's length: 34 with a fix, 22 without.
+        let none = SensorTraj {
+            fix: None,
+            ..traj()
+        };
+        let n = sensor_traj_payload(&none, &mut buf);
+        assert_eq!(n, HEADER + SENSOR_TRAJ_BODY_NO_FIX + CRC);
+        let [q_d, dq_d, ddq_d] = crate::traj::reference(1, 1234).unwrap();
+        let want_none = Sensor {
+            seq: 0x0102,
+            enc: [7, -8, 9],
+            gyro: 0.5,
+            fix: None,
+            q_d,
+            dq_d,
+            ddq_d,
+        };
+        assert_eq!(parse_host(&buf[..n]), Ok(HostFrame::Sensor(want_none)));
+        for (s, bad_fix) in [(traj(), 0u8), (traj(), 2), (none, 1), (none, 0xFF)] {
+            let n = sensor_traj_payload(&s, &mut buf);
             buf[HEADER + 16] = bad_fix;
             let c = crc32(&buf[..n - CRC]);
             buf[n - CRC..n].copy_from_slice(&c.to_le_bytes());
-            assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field));
+            assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field), "{bad_fix}");
         }
         for i in 0..n {
             for bit in 0..8 {

@@ -86,6 +86,7 @@ _HEADER = struct.Struct("<BH")
 _CRC = struct.Struct("<I")
 _SENSOR = struct.Struct("<3if B3f 3f3f3f")
 _SENSOR_TRAJ = struct.Struct("<3if B3f BI")
+_SENSOR_TRAJ_NO_FIX = struct.Struct("<3if B BI")
 _ACTUATOR = struct.Struct("<H3hHfHH")
 _HELLO = struct.Struct("<BBBB")
 _COMMAND = struct.Struct("<B")
@@ -152,7 +153,8 @@ class SensorFrame:
 class SensorTrajFrame:
     """0x02 SENSOR_TRAJ: the raw sensors of one period and a trajectory choice ``traj``
     (:data:`TRAJ_CIRCLE`) with ``k``, the periods since its start; the firmware computes
-    the reference at ``t = k`` ms itself, so the frame is 31 bytes shorter than SENSOR's."""
+    the reference at ``t = k`` ms itself, so the frame is 31 bytes shorter than SENSOR's,
+    and 12 more without a fix (the fix's bytes are there exactly when ``fix_valid`` is 1)."""
 
     seq: int
     enc: tuple[int, int, int]
@@ -172,18 +174,23 @@ class SensorTrajFrame:
             raise ValueError(f"SENSOR_TRAJ: k must be a u32, got {self.k}")
 
     def body(self) -> bytes:
-        fix = self.fix if self.fix is not None else (0.0, 0.0, 0.0)
-        return _SENSOR_TRAJ.pack(*self.enc, self.gyro, int(self.fix is not None), *fix, self.traj, self.k)
+        if self.fix is None:
+            return _SENSOR_TRAJ_NO_FIX.pack(*self.enc, self.gyro, 0, self.traj, self.k)
+        return _SENSOR_TRAJ.pack(*self.enc, self.gyro, 1, *self.fix, self.traj, self.k)
 
     @classmethod
     def parse(cls, seq: int, body: bytes) -> SensorTrajFrame:
-        v = _SENSOR_TRAJ.unpack(body)
-        if v[4] not in (0, 1):
-            raise DecodeError(f"SENSOR_TRAJ: fix_valid must be 0 or 1, got {v[4]}")
-        if v[8] != TRAJ_CIRCLE:
-            raise DecodeError(f"SENSOR_TRAJ: unknown trajectory choice traj={v[8]}")
-        fix = (v[5], v[6], v[7]) if v[4] == 1 else None
-        return cls(seq, (v[0], v[1], v[2]), v[3], fix, v[8], v[9])
+        with_fix = len(body) == _SENSOR_TRAJ.size
+        v = (_SENSOR_TRAJ if with_fix else _SENSOR_TRAJ_NO_FIX).unpack(body)
+        if v[4] != int(with_fix):
+            raise DecodeError(
+                f"SENSOR_TRAJ: fix_valid must be {int(with_fix)} in a body of {len(body)} bytes, got {v[4]}"
+            )
+        fix = (v[5], v[6], v[7]) if with_fix else None
+        traj, k = v[-2], v[-1]
+        if traj != TRAJ_CIRCLE:
+            raise DecodeError(f"SENSOR_TRAJ: unknown trajectory choice traj={traj}")
+        return cls(seq, (v[0], v[1], v[2]), v[3], fix, traj, k)
 
 
 @dataclass(frozen=True)
@@ -284,13 +291,13 @@ class HelloFrame:
 
 Frame = SensorFrame | SensorTrajFrame | TickFrame | CommandFrame | ActuatorFrame | HelloFrame
 
-_PARSERS: dict[int, tuple[int, type[Frame]]] = {
-    Kind.SENSOR: (_SENSOR.size, SensorFrame),
-    Kind.SENSOR_TRAJ: (_SENSOR_TRAJ.size, SensorTrajFrame),
-    Kind.TICK: (0, TickFrame),
-    Kind.COMMAND: (_COMMAND.size, CommandFrame),
-    Kind.ACTUATOR: (_ACTUATOR.size, ActuatorFrame),
-    Kind.HELLO: (_HELLO.size, HelloFrame),
+_PARSERS: dict[int, tuple[tuple[int, ...], type[Frame]]] = {
+    Kind.SENSOR: ((_SENSOR.size,), SensorFrame),
+    Kind.SENSOR_TRAJ: ((_SENSOR_TRAJ_NO_FIX.size, _SENSOR_TRAJ.size), SensorTrajFrame),
+    Kind.TICK: ((0,), TickFrame),
+    Kind.COMMAND: ((_COMMAND.size,), CommandFrame),
+    Kind.ACTUATOR: ((_ACTUATOR.size,), ActuatorFrame),
+    Kind.HELLO: ((_HELLO.size,), HelloFrame),
 }
 
 
@@ -353,10 +360,11 @@ def decode(chunk: bytes) -> Frame:
     kind, seq = _HEADER.unpack(head[: _HEADER.size])
     if kind not in _PARSERS:
         raise DecodeError(f"unknown kind 0x{kind:02x}")
-    size, cls = _PARSERS[kind]
+    sizes, cls = _PARSERS[kind]
     body = head[_HEADER.size :]
-    if len(body) != size:
-        raise DecodeError(f"{Kind(kind).name}: body of {len(body)} bytes, expected {size}")
+    if len(body) not in sizes:
+        expected = " or ".join(str(n) for n in sizes)
+        raise DecodeError(f"{Kind(kind).name}: body of {len(body)} bytes, expected {expected}")
     return cls.parse(seq, body)
 
 
