@@ -100,7 +100,8 @@ fn hello_reports_a_cold_first_boot() {
     let (_, hello) = boot(&Retained::EMPTY, true);
     let mut p = [0u8; 96];
     let n = cobs::decode(&hello[..hello.len() - 1], &mut p).unwrap();
-    assert_eq!(&p[..7], &[wire::HELLO, 0, 0, 0, 1, 0, 1]);
+    assert_eq!(&p[..7], &[wire::HELLO, 0, 0, 0, wire::VERSION, 0, 1]);
+    assert_eq!(wire::VERSION, 2);
     assert_eq!(parse_actuator(&p[..n]), Ok(None));
 }
 

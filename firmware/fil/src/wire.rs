@@ -38,8 +38,8 @@ pub const HELLO_BODY: usize = 4;
 pub const COMMAND_BODY: usize = 1;
 /// COMMAND op: forget the kept snapshot (the next boot is cold).
 pub const OP_FORGET: u8 = 1;
-/// The link version HELLO reports.
-pub const VERSION: u8 = 1;
+/// The link version HELLO reports: 2 since SENSOR_TRAJ (a version-1 firmware drops it).
+pub const VERSION: u8 = 2;
 /// The largest encoded frame, delimiter included.
 pub const MAX_FRAME: usize = cobs::MAX_ENCODED + 1;
 

@@ -20,6 +20,7 @@ from typing import Final
 __all__ = [
     "COBS_OVERHEAD",
     "DUTY_FULL",
+    "LINK_VERSION",
     "MAX_PAYLOAD",
     "ActuatorFrame",
     "CommandFrame",
@@ -46,6 +47,9 @@ COBS_OVERHEAD: Final = 1
 
 DUTY_FULL: Final = 32767
 """A duty of +-1 in Q15: ``u_i = duty_i * u_max / DUTY_FULL`` volts."""
+
+LINK_VERSION: Final = 2
+"""The link version a HELLO reports: 2 since SENSOR_TRAJ (a version-1 firmware drops it)."""
 
 TRAJ_CIRCLE: Final = 1
 """SENSOR_TRAJ choice: Section 4's circle ``Circle()`` (``0.5 [cos 0.4t, sin 0.4t, 0]``),
@@ -270,7 +274,7 @@ class ActuatorFrame:
 
 @dataclass(frozen=True)
 class HelloFrame:
-    """0x82 HELLO, once after every boot: ``boot`` 0 cold / 1 warm, ``version`` 1,
+    """0x82 HELLO, once after every boot: ``boot`` 0 cold / 1 warm, ``version`` :data:`LINK_VERSION`,
     ``impl`` 0 Rust / 1 C, ``case`` the paper case whose recommended preset it runs."""
 
     seq: int

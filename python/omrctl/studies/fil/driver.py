@@ -23,6 +23,7 @@ from ...core.progress import Progress
 from ...world.references import Circle, Reference
 from ...world.sensors import EncoderCounts, PoseFixes, RateGyro
 from .codec import (
+    LINK_VERSION,
     TRAJ_CIRCLE,
     ActuatorFrame,
     CommandFrame,
@@ -289,7 +290,7 @@ def _first_hello(rx: _Receiver, config: FilConfig, hellos: list[tuple[int, Hello
     if hello is None:
         return f"no HELLO frame from the firmware within {config.timeout:g} s of the start"
     hellos.append((0, hello))
-    if hello.case != config.case or hello.version != 1:
+    if hello.case != config.case or hello.version != LINK_VERSION:
         return f"the firmware runs Case {hello.case} (link version {hello.version}); the run is Case {config.case}"
     return None
 

@@ -18,6 +18,7 @@ from ... import _omrctl
 from ...world.references import Circle
 from .codec import (
     DUTY_FULL,
+    LINK_VERSION,
     OP_FORGET_SNAPSHOT,
     ActuatorFrame,
     CommandFrame,
@@ -115,7 +116,7 @@ class LoopbackDevice:
             self._loop = _Loop(*self._args)
         self.kept = True
         self._seq = 0
-        self._out = bytearray(self._frame_bytes(HelloFrame(0, int(self.warm), 1, 0, self.case)))
+        self._out = bytearray(self._frame_bytes(HelloFrame(0, int(self.warm), LINK_VERSION, 0, self.case)))
 
     def _frame_bytes(self, frame: ActuatorFrame | HelloFrame) -> bytes:
         self._seq = (self._seq + 1) & 0xFFFF
