@@ -75,7 +75,7 @@ def test_the_standin_holds_the_funnel_and_replays_bit_identically(
     v = doc["verdict"]
     assert isinstance(v, dict)
     assert status == 0 and v["passed"] and v["funnel_held"] and v["replay_identical"] is True
-    assert doc["periods"] == 3001 and doc["hellos"] == [{"period": 0, "boot": 0, "version": 1, "impl": 0, "case": case}]
+    assert doc["periods"] == 3001 and doc["hellos"] == [{"period": 0, "boot": 0, "version": 2, "impl": 0, "case": case}]
     # the firmware's own bytes as golden vectors: the host's codec re-encodes every frame
     # it wrote to the same bytes, and it echoed every SENSOR frame the host wrote
     back = b"".join(d for kind, d in read_wire(tmp_path / "wire.bin") if kind is Record.FROM_FIRMWARE)
