@@ -75,7 +75,7 @@ def test_the_standin_holds_the_funnel_and_replays_bit_identically(
     v = doc["verdict"]
     assert isinstance(v, dict)
     assert status == 0 and v["passed"] and v["funnel_held"] and v["replay_identical"] is True
-    assert doc["periods"] == 3001 and doc["hellos"] == [{"period": 0, "boot": 0, "version": 1, "impl": 0, "case": case}]
+    assert doc["periods"] == 3001 and doc["hellos"] == [{"period": 0, "boot": 0, "version": 2, "impl": 0, "case": case}]
     # the firmware's own bytes as golden vectors: the host's codec re-encodes every frame
     # it wrote to the same bytes, and it echoed every SENSOR frame the host wrote
     back = b"".join(d for kind, d in read_wire(tmp_path / "wire.bin") if kind is Record.FROM_FIRMWARE)
@@ -128,7 +128,7 @@ def test_qemu_firmware_holds_the_funnel_and_replays_bit_identically(
     tmp_path: Path, qemu: list[str], replay: list[str]
 ) -> None:
     """One second of robot time on the emulated Cortex-M4F (QEMU moves about one byte
-    per main-loop turn: some 15 ms of wall time per period)."""
+    per main-loop turn: a few ms of wall time per period, docs/fil.md)."""
     status, doc = _run(tmp_path, qemu, replay, "--case", "1", "--duration", "1")
     v = doc["verdict"]
     assert isinstance(v, dict)

@@ -20,6 +20,7 @@
 pub mod cobs;
 pub mod device;
 pub mod snap;
+pub mod traj;
 pub mod wire;
 
 pub use device::{Device, Rx, Tx};
@@ -364,3 +365,5 @@ impl Loop {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_traj;

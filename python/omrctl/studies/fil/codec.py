@@ -1,5 +1,5 @@
 """The frames of the firmware-in-the-loop link (docs/firmware.md, "The link"): COBS
-delimiting, the CRC-32 and the five kinds.
+delimiting, the CRC-32 and the six kinds.
 
 A frame on the wire is ``COBS(payload) 0x00``; ``payload = header | body | crc`` with the
 header ``kind u8, seq u16`` and ``crc = CRC-32/IEEE(header | body)`` (zlib's), all little
@@ -20,6 +20,7 @@ from typing import Final
 __all__ = [
     "COBS_OVERHEAD",
     "DUTY_FULL",
+    "LINK_VERSION",
     "MAX_PAYLOAD",
     "ActuatorFrame",
     "CommandFrame",
@@ -29,6 +30,7 @@ __all__ = [
     "HelloFrame",
     "Kind",
     "SensorFrame",
+    "SensorTrajFrame",
     "Status",
     "TickFrame",
     "cobs_decode",
@@ -46,6 +48,13 @@ COBS_OVERHEAD: Final = 1
 DUTY_FULL: Final = 32767
 """A duty of +-1 in Q15: ``u_i = duty_i * u_max / DUTY_FULL`` volts."""
 
+LINK_VERSION: Final = 2
+"""The link version a HELLO reports: 2 since SENSOR_TRAJ (a version-1 firmware drops it)."""
+
+TRAJ_CIRCLE: Final = 1
+"""SENSOR_TRAJ choice: Section 4's circle ``Circle()`` (``0.5 [cos 0.4t, sin 0.4t, 0]``),
+computed on board in f32 at ``t = k / 1000``."""
+
 OP_FORGET_SNAPSHOT: Final = 1
 """COMMAND op: forget the kept snapshot, so the next reset is a cold start."""
 
@@ -54,6 +63,7 @@ class Kind(IntEnum):
     """The frame kinds: 0x0_ host -> firmware, 0x8_ firmware -> host."""
 
     SENSOR = 0x01
+    SENSOR_TRAJ = 0x02
     TICK = 0x03
     COMMAND = 0x04
     ACTUATOR = 0x81
@@ -79,6 +89,8 @@ class DecodeError(ValueError):
 _HEADER = struct.Struct("<BH")
 _CRC = struct.Struct("<I")
 _SENSOR = struct.Struct("<3if B3f 3f3f3f")
+_SENSOR_TRAJ = struct.Struct("<3if B3f BI")
+_SENSOR_TRAJ_NO_FIX = struct.Struct("<3if B BI")
 _ACTUATOR = struct.Struct("<H3hHfHH")
 _HELLO = struct.Struct("<BBBB")
 _COMMAND = struct.Struct("<B")
@@ -139,6 +151,50 @@ class SensorFrame:
         return cls(
             seq, (v[0], v[1], v[2]), v[3], fix, (v[8], v[9], v[10]), (v[11], v[12], v[13]), (v[14], v[15], v[16])
         )
+
+
+@dataclass(frozen=True)
+class SensorTrajFrame:
+    """0x02 SENSOR_TRAJ: the raw sensors of one period and a trajectory choice ``traj``
+    (:data:`TRAJ_CIRCLE`) with ``k``, the periods since its start; the firmware computes
+    the reference at ``t = k`` ms itself, so the frame is 31 bytes shorter than SENSOR's,
+    and 12 more without a fix (the fix's bytes are there exactly when ``fix_valid`` is 1)."""
+
+    seq: int
+    enc: tuple[int, int, int]
+    gyro: float
+    fix: tuple[float, float, float] | None
+    traj: int
+    k: int
+
+    kind = Kind.SENSOR_TRAJ
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "enc", (_i32(self.enc[0]), _i32(self.enc[1]), _i32(self.enc[2])))
+        object.__setattr__(self, "gyro", _f32(self.gyro))
+        if self.fix is not None:
+            object.__setattr__(self, "fix", _vec3(self.fix))
+        if not 0 <= self.k <= 0xFFFF_FFFF:
+            raise ValueError(f"SENSOR_TRAJ: k must be a u32, got {self.k}")
+
+    def body(self) -> bytes:
+        if self.fix is None:
+            return _SENSOR_TRAJ_NO_FIX.pack(*self.enc, self.gyro, 0, self.traj, self.k)
+        return _SENSOR_TRAJ.pack(*self.enc, self.gyro, 1, *self.fix, self.traj, self.k)
+
+    @classmethod
+    def parse(cls, seq: int, body: bytes) -> SensorTrajFrame:
+        with_fix = len(body) == _SENSOR_TRAJ.size
+        v = (_SENSOR_TRAJ if with_fix else _SENSOR_TRAJ_NO_FIX).unpack(body)
+        if v[4] != int(with_fix):
+            raise DecodeError(
+                f"SENSOR_TRAJ: fix_valid must be {int(with_fix)} in a body of {len(body)} bytes, got {v[4]}"
+            )
+        fix = (v[5], v[6], v[7]) if with_fix else None
+        traj, k = v[-2], v[-1]
+        if traj != TRAJ_CIRCLE:
+            raise DecodeError(f"SENSOR_TRAJ: unknown trajectory choice traj={traj}")
+        return cls(seq, (v[0], v[1], v[2]), v[3], fix, traj, k)
 
 
 @dataclass(frozen=True)
@@ -218,7 +274,7 @@ class ActuatorFrame:
 
 @dataclass(frozen=True)
 class HelloFrame:
-    """0x82 HELLO, once after every boot: ``boot`` 0 cold / 1 warm, ``version`` 1,
+    """0x82 HELLO, once after every boot: ``boot`` 0 cold / 1 warm, ``version`` :data:`LINK_VERSION`,
     ``impl`` 0 Rust / 1 C, ``case`` the paper case whose recommended preset it runs."""
 
     seq: int
@@ -237,14 +293,15 @@ class HelloFrame:
         return cls(seq, v[0], v[1], v[2], v[3])
 
 
-Frame = SensorFrame | TickFrame | CommandFrame | ActuatorFrame | HelloFrame
+Frame = SensorFrame | SensorTrajFrame | TickFrame | CommandFrame | ActuatorFrame | HelloFrame
 
-_PARSERS: dict[int, tuple[int, type[Frame]]] = {
-    Kind.SENSOR: (_SENSOR.size, SensorFrame),
-    Kind.TICK: (0, TickFrame),
-    Kind.COMMAND: (_COMMAND.size, CommandFrame),
-    Kind.ACTUATOR: (_ACTUATOR.size, ActuatorFrame),
-    Kind.HELLO: (_HELLO.size, HelloFrame),
+_PARSERS: dict[int, tuple[tuple[int, ...], type[Frame]]] = {
+    Kind.SENSOR: ((_SENSOR.size,), SensorFrame),
+    Kind.SENSOR_TRAJ: ((_SENSOR_TRAJ_NO_FIX.size, _SENSOR_TRAJ.size), SensorTrajFrame),
+    Kind.TICK: ((0,), TickFrame),
+    Kind.COMMAND: ((_COMMAND.size,), CommandFrame),
+    Kind.ACTUATOR: ((_ACTUATOR.size,), ActuatorFrame),
+    Kind.HELLO: ((_HELLO.size,), HelloFrame),
 }
 
 
@@ -307,10 +364,11 @@ def decode(chunk: bytes) -> Frame:
     kind, seq = _HEADER.unpack(head[: _HEADER.size])
     if kind not in _PARSERS:
         raise DecodeError(f"unknown kind 0x{kind:02x}")
-    size, cls = _PARSERS[kind]
+    sizes, cls = _PARSERS[kind]
     body = head[_HEADER.size :]
-    if len(body) != size:
-        raise DecodeError(f"{Kind(kind).name}: body of {len(body)} bytes, expected {size}")
+    if len(body) not in sizes:
+        expected = " or ".join(str(n) for n in sizes)
+        raise DecodeError(f"{Kind(kind).name}: body of {len(body)} bytes, expected {expected}")
     return cls.parse(seq, body)
 
 

@@ -15,14 +15,17 @@ import math
 from dataclasses import dataclass
 
 from ... import _omrctl
+from ...world.references import Circle
 from .codec import (
     DUTY_FULL,
+    LINK_VERSION,
     OP_FORGET_SNAPSHOT,
     ActuatorFrame,
     CommandFrame,
     FrameReader,
     HelloFrame,
     SensorFrame,
+    SensorTrajFrame,
     Status,
     TickFrame,
     encode,
@@ -113,7 +116,7 @@ class LoopbackDevice:
             self._loop = _Loop(*self._args)
         self.kept = True
         self._seq = 0
-        self._out = bytearray(self._frame_bytes(HelloFrame(0, int(self.warm), 1, 0, self.case)))
+        self._out = bytearray(self._frame_bytes(HelloFrame(0, int(self.warm), LINK_VERSION, 0, self.case)))
 
     def _frame_bytes(self, frame: ActuatorFrame | HelloFrame) -> bytes:
         self._seq = (self._seq + 1) & 0xFFFF
@@ -129,6 +132,8 @@ class LoopbackDevice:
         for frame, _ in self._reader.feed(data):
             if isinstance(frame, SensorFrame):
                 self._sensor = frame
+            elif isinstance(frame, SensorTrajFrame):
+                self._sensor = _explicit(frame)
             elif isinstance(frame, TickFrame):
                 self._tick()
             elif isinstance(frame, CommandFrame):
@@ -220,3 +225,10 @@ class LoopbackLink:
 
     def close(self) -> None:
         """Nothing to release."""
+
+
+def _explicit(f: SensorTrajFrame) -> SensorFrame:
+    """The SENSOR frame a SENSOR_TRAJ frame stands for, with the circle in f64 rounded to
+    f32 (the firmware computes it in f32: equal within a few ulps, not bit for bit)."""
+    q, dq, ddq = Circle()(f.k / 1000.0)
+    return SensorFrame(f.seq, f.enc, f.gyro, f.fix, q, dq, ddq)
