@@ -39,4 +39,4 @@ pub use params::{
     RECOMMENDED_BANDWIDTH, RECOMMENDED_BOX, RECOMMENDED_GRIP_MARGIN,
 };
 pub use rng::SplitMix64;
-pub use scalar::Real;
+pub use scalar::{sin_cos_f32, Real};

@@ -8,7 +8,7 @@
 //! ξ̇_d = [−Rω sin ωt, Rω cos ωt, 0] and ξ̈_d = [−Rω² cos ωt, −Rω² sin ωt, 0], in f32 with
 //! the core's `sin_cos_f32`, at t = k · [`crate::PERIOD_S`] (k / 1000 correctly rounded).
 
-use omrctl_core::scalar::sin_cos_f32;
+use omrctl_core::sin_cos_f32;
 
 /// Trajectory choice 1: Section 4's circle `0.5 [cos 0.4t, sin 0.4t, 0]`.
 pub const TRAJ_CIRCLE: u8 = 1;
