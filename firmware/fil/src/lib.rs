@@ -16,6 +16,7 @@
 //! No allocation, no `unsafe`, no panicking operation on the period's path (indices go
 //! through `get`, arithmetic on counters wraps or saturates).
 #![no_std]
+#![forbid(unsafe_code)]
 
 pub mod cobs;
 pub mod device;
