@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.defaults import RUN_SECONDS
 from ..loop import SimResult
 from ..view.animate import animate
 
@@ -29,7 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="model",
         help="plant for the run: the paper's model (11) or MuJoCo (needs omrctl[mujoco])",
     )
-    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds of the run (default 20)")
+    parser.add_argument(
+        "--duration", type=float, default=RUN_SECONDS, help=f"simulated seconds of the run (default {RUN_SECONDS:g})"
+    )
     parser.add_argument("--out", default="run.gif", help="animation file, .gif or .mp4 (default run.gif)")
     parser.add_argument("--fps", type=float, default=12.0, help="frames per second (default 12)")
     parser.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of video (default 1)")

@@ -7,6 +7,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from ..core.defaults import RATE_HZ, RUN_SECONDS
+
 __all__ = ["main"]
 
 
@@ -30,14 +32,16 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--out", default="out", help="output directory for fig3.png ... fig8.png and metrics.json (default: out)"
     )
-    r.add_argument("--rate", type=float, default=1000.0, help="control rate of the figure runs in Hz (default 1000)")
+    r.add_argument(
+        "--rate", type=float, default=RATE_HZ, help=f"control rate of the figure runs in Hz (default {RATE_HZ:g})"
+    )
     r.add_argument(
         "--rates",
         type=_rates,
         default=[200.0, 5000.0],
         help="further rates (Hz, comma-separated) checked for acceptance, no figures (default 200,5000; '' for none)",
     )
-    r.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default 20)")
+    r.add_argument("--duration", type=float, default=RUN_SECONDS, help=f"simulated seconds (default {RUN_SECONDS:g})")
     r.add_argument("--dpi", type=int, default=150, help="figure resolution (default 150)")
     r.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     r.add_argument("--check", action="store_true", help="exit with status 1 if any acceptance check fails")
@@ -109,8 +113,8 @@ def _simulate_parser(sub: Any) -> None:
     s.add_argument("--preset", choices=PRESETS, default=None, help="preset (default: the file's, else recommended)")
     s.add_argument("--case", type=int, choices=(1, 2), default=None, help="paper case (default: the file's, else 1)")
     s.add_argument("--plant", choices=PLANTS, default="model", help="the paper's model (11) or MuJoCo (default model)")
-    s.add_argument("--rate", type=float, default=1000.0, help="control rate in Hz (default 1000)")
-    s.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default 20)")
+    s.add_argument("--rate", type=float, default=RATE_HZ, help=f"control rate in Hz (default {RATE_HZ:g})")
+    s.add_argument("--duration", type=float, default=RUN_SECONDS, help=f"simulated seconds (default {RUN_SECONDS:g})")
     s.add_argument("--out", default="run", help="output directory (default: run)")
     s.add_argument("--dpi", type=int, default=110, help="figure resolution (default 110)")
     s.add_argument("--no-animation", action="store_true", help="skip run.gif")

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..core.defaults import RATE_HZ, RUN_SECONDS
 from ..studies.fil.driver import FilConfig, run_lockstep
 from ..studies.fil.faults import FaultPlan, ResetKind
 from ..studies.fil.link import Link, LinkError, free_port, qemu_argv, start_device
@@ -67,8 +68,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--replay-tool", default=os.environ.get("OMRCTL_FIL_REPLAY"), help="the replay tool, run on wire.bin"
     )
     p.add_argument("--case", type=int, choices=(1, 2), default=1, help="paper case of the recommended preset")
-    p.add_argument("--duration", type=float, default=20.0, help="robot seconds (default 20)")
-    p.add_argument("--rate", type=float, default=1000.0, help="control rate in Hz (default 1000)")
+    p.add_argument("--duration", type=float, default=RUN_SECONDS, help=f"robot seconds (default {RUN_SECONDS:g})")
+    p.add_argument("--rate", type=float, default=RATE_HZ, help=f"control rate in Hz (default {RATE_HZ:g})")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of the faults")
     p.add_argument("--no-fixes", action="store_true", help="no pose fixes (encoders and gyro only)")
     p.add_argument(

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .._omrctl import Controller
-from ..core.defaults import PAPER_XI0
+from ..core.defaults import PAPER_XI0, RATE_HZ, RUN_SECONDS
 from ..core.params_io import ParamsFile, write_params
 from ..loop import SimResult, simulate
 from ..loop.log import Log, Playback, RawTap, SensorSpec, log_of_run, read_profile, write_log
@@ -54,8 +54,8 @@ class RunSettings:
 
     params: ParamsFile
     plant: PlantKind = "model"
-    rate_hz: float = 1000.0
-    duration: float = 20.0
+    rate_hz: float = RATE_HZ
+    duration: float = RUN_SECONDS
     play: str | None = None
 
     def __post_init__(self) -> None:

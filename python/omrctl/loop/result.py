@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..core._typing import BoolArray, FloatArray, Vec3Like
-from ..core.defaults import PAPER_XI0, TAIL_WINDOW
+from ..core.defaults import PAPER_XI0, RATE_HZ, RUN_SECONDS, TAIL_WINDOW
 from ..core.progress import Progress
 from ..world.plant import Plant, PlantParams
 from ..world.references import Circle, Reference
@@ -162,8 +162,8 @@ def simulate(
     plant: Any = None,
     xi0: Vec3Like = PAPER_XI0,
     xi_dot0: Vec3Like = (0.0, 0.0, 0.0),
-    duration: float = 20.0,
-    rate_hz: float = 1000.0,
+    duration: float = RUN_SECONDS,
+    rate_hz: float = RATE_HZ,
     progress: bool | None = None,
     disturbance: Disturbance | None = None,
     noise: NoiseModel | None = None,

@@ -17,6 +17,7 @@ import numpy as np
 
 from .._omrctl import Controller, Estimator, EstimatorParams, Params, RobotModel
 from ..core._typing import FloatArray
+from ..core.defaults import RUN_SECONDS
 from ..loop import simulate
 from ..world.estimation import EstimatedState, LastVoltage
 from ..world.mujoco import MujocoPlant
@@ -75,7 +76,7 @@ def _controller(name: str, case: int, model: RobotModel) -> Any:
 def run(
     case: int = 1,
     sensing: str = "fixes",
-    seconds: float = 20.0,
+    seconds: float = RUN_SECONDS,
     draw: FloatArray | None = None,
     event: tuple[str, float, float] | None = None,
     seed: int = 0,
@@ -129,7 +130,7 @@ def run(
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--seconds", type=float, default=RUN_SECONDS)
     ap.add_argument("--mc", type=int, default=4, help="Monte Carlo robots per case")
     ap.add_argument("--only", default="", help="comma list of sections")
     args = ap.parse_args(argv)

@@ -24,6 +24,8 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from ..core.defaults import RATE_HZ, RUN_SECONDS
+
 __all__ = ["machine", "main", "run"]
 
 
@@ -50,7 +52,7 @@ def _median_wall(fn: Callable[[], None], repeat: int) -> float:
     return float(statistics.median(walls))
 
 
-def run(duration: float = 20.0, rate_hz: float = 1000.0, repeat: int = 3) -> dict[str, Any]:
+def run(duration: float = RUN_SECONDS, rate_hz: float = RATE_HZ, repeat: int = 3) -> dict[str, Any]:
     """The three timings (see the module docstring) as a dict."""
     from .._omrctl import Controller, Params
     from ..core.defaults import PAPER_XI0
@@ -102,8 +104,10 @@ def run(duration: float = 20.0, rate_hz: float = 1000.0, repeat: int = 3) -> dic
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m omrctl.studies.mujoco_bench", description=__doc__.split("\n")[0])
-    ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run (default 20)")
-    ap.add_argument("--rate", type=float, default=1000.0, help="control rate in Hz (default 1000)")
+    ap.add_argument(
+        "--duration", type=float, default=RUN_SECONDS, help=f"simulated seconds per run (default {RUN_SECONDS:g})"
+    )
+    ap.add_argument("--rate", type=float, default=RATE_HZ, help=f"control rate in Hz (default {RATE_HZ:g})")
     ap.add_argument("--repeat", type=int, default=3, help="runs per timing; the median is reported (default 3)")
     ap.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = ap.parse_args(argv)

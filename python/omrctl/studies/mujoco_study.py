@@ -23,7 +23,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .._omrctl import Controller, Params
-from ..core.defaults import PAPER_XI0
+from ..core.defaults import PAPER_XI0, RATE_HZ, RUN_SECONDS
 from ..loop import SimResult, simulate
 from ..loop.baselines import PID, PIDGains
 from ..view.animate import animate, symlog_axis
@@ -50,6 +50,8 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 XI0 = PAPER_XI0
+PERIOD = 1.0 / RATE_HZ
+"""The control period of these runs (s): one step of the default rate."""
 PATTERNS = 2.0 * np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, -1, 0], [2, -1, -1], [1, 1, 1], [3, -2, 1]], float)
 
 
@@ -74,9 +76,9 @@ def _bob(options: ModelOptions, seconds: float = 1.5) -> dict[str, float]:
     omega = 0.866 * 0.2 / 0.05
     u = (0.0, -0.05 * omega, 0.05 * omega)
     z, slip = [], []
-    for k in range(int(seconds / 1e-3)):
-        plant.advance(u, 1e-3)
-        if k * 1e-3 > 0.5:
+    for k in range(int(seconds / PERIOD)):
+        plant.advance(u, PERIOD)
+        if k * PERIOD > 0.5:
             z.append(float(plant.data().qpos[2]))
             slip.append(float(np.abs(plant.slip()).max()))
     za = np.array(z)
@@ -139,7 +141,7 @@ def contact_softness(
         rest = 0.05 - plant._rows[0].rest_z
         plant.reset(XI0)
         for _ in range(1500):
-            plant.advance((1.0, 1.0, 1.0), 1e-3)
+            plant.advance((1.0, 1.0, 1.0), PERIOD)
         ratio = float(plant.xi_dot[0, 2] / 2.5)
         # rolling resistance per wheel from the torque balance a u - b omega = r F
         omega = plant.wheel_speeds()[0]
@@ -179,7 +181,7 @@ def light_rollers(timeconsts: Sequence[float] = (0.02, 0.002)) -> dict[str, Any]
             plant = MujocoPlant(options=ModelOptions(contact_timeconst=tc, roller_mass=mass))
             plant.reset(XI0)
             for _ in range(1500):
-                plant.advance((1.0, 1.0, 1.0), 1e-3)
+                plant.advance((1.0, 1.0, 1.0), PERIOD)
             rows.append({"timeconst_s": tc, "roller_mass_kg": mass, "speed_ratio": float(plant.xi_dot[0, 2] / 2.5)})
     return {"rows": rows}
 
@@ -196,8 +198,8 @@ def open_loop_response(seconds: float = 0.5) -> dict[str, Any]:
     bare = PlantBank(PlantParams(), n=n, h=None)
     for p in (mj, eq, bare):
         p.reset(XI0)
-        for _ in range(round(seconds / 1e-3)):
-            p.advance(PATTERNS, 1e-3)
+        for _ in range(round(seconds / PERIOD)):
+            p.advance(PATTERNS, PERIOD)
     d = {k: v.xi - np.asarray(XI0) for k, v in (("mj", mj), ("eq", eq), ("bare", bare))}
 
     def ratio(moved: FloatArray, ref: FloatArray) -> float:
@@ -251,8 +253,8 @@ def _spins(wheel: int, volts: float, mu: float = 1.0, seconds: float = 0.1) -> f
     u = np.zeros(3)
     u[wheel] = volts
     slip = rim = 0.0
-    for _ in range(int(seconds / 1e-3)):
-        plant.advance(u, 1e-3)
+    for _ in range(int(seconds / PERIOD)):
+        plant.advance(u, PERIOD)
         slip += abs(float(plant.slip()[0, wheel]))
         rim += 0.05 * abs(float(plant.wheel_speeds()[0, wheel]))
     return slip / rim if rim > 0 else 0.0
@@ -265,7 +267,7 @@ def traction(mu: float = 1.0) -> dict[str, Any]:
     p = PlantParams()
     rest = MujocoPlant()
     for _ in range(100):
-        rest.advance((0.0, 0.0, 0.0), 1e-3)
+        rest.advance((0.0, 0.0, 0.0), PERIOD)
     normal = _wheel_normal_forces(rest)
     rows = []
     for i in range(3):
@@ -304,8 +306,8 @@ def timestep_convergence(seconds: float = 0.5) -> dict[str, Any]:
         plant = MujocoPlant(n=3, options=ModelOptions(timestep=h))
         plant.reset(XI0)
         t0 = time.perf_counter()
-        for _ in range(round(seconds / 1e-3)):
-            plant.advance(u, 1e-3)
+        for _ in range(round(seconds / PERIOD)):
+            plant.advance(u, PERIOD)
         walls[h] = (time.perf_counter() - t0) / (3 * seconds)
         finals[h] = plant.xi.copy()
     ref = finals[steps[-1]]
@@ -350,7 +352,9 @@ def _mj(options: ModelOptions = ModelOptions(), record_every: float | None = Non
     return bank, bank.single(record_slip=True)
 
 
-def closed_loop(seconds: float = 20.0) -> tuple[dict[str, Any], dict[str, SimResult], dict[str, list[FloatArray]]]:
+def closed_loop(
+    seconds: float = RUN_SECONDS,
+) -> tuple[dict[str, Any], dict[str, SimResult], dict[str, list[FloatArray]]]:
     """Paper Cases 1 and 2 and the tuned PID on plant (11) and on MuJoCo; then Case 1
     and the PID on MuJoCo variants (friction, lag, gear friction, slope, payload,
     sphere rollers) and Case 1 through the sensor models."""
@@ -503,7 +507,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    seconds = 2.0 if args.quick else 20.0
+    seconds = 2.0 if args.quick else RUN_SECONDS
     t0 = time.perf_counter()
     report: dict[str, Any] = {"machine": machine(), "mujoco": str(mujoco.__version__), "closed_loop_seconds": seconds}
     _say("rollers")

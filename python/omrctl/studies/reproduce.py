@@ -30,7 +30,7 @@ import numpy as np
 
 from .._omrctl import Controller, RobotModel
 from ..core._typing import FloatArray
-from ..core.defaults import PAPER_XI0
+from ..core.defaults import PAPER_XI0, RATE_HZ, RUN_SECONDS
 from ..core.presets import preset_params
 from ..loop import SimResult, simulate
 from ..loop.engine import Loop, run
@@ -91,9 +91,9 @@ class CaseRun:
 
 def run_case(
     case: int,
-    rate_hz: float = 1000.0,
+    rate_hz: float = RATE_HZ,
     *,
-    duration: float = 20.0,
+    duration: float = RUN_SECONDS,
     dtype: str = "float64",
     progress: bool | None = None,
     seed: int | None = None,
@@ -164,7 +164,7 @@ class LearningTrace:
 
 
 def learning_trace(
-    preset: str, case: int = 1, *, rate_hz: float = 1000.0, duration: float = 20.0, every: float = 0.01
+    preset: str, case: int = 1, *, rate_hz: float = RATE_HZ, duration: float = RUN_SECONDS, every: float = 0.01
 ) -> LearningTrace:
     """Runs ``preset`` (:data:`omrctl.core.presets.PRESETS`) on the paper's Case ``case`` circle and samples
     η̂, the true η and B̂'s error every ``every`` seconds."""
@@ -200,7 +200,7 @@ def learning_trace(
     )
 
 
-def acceptance(rates: Sequence[float], *, duration: float = 20.0, progress: bool | None = None) -> list[CaseRun]:
+def acceptance(rates: Sequence[float], *, duration: float = RUN_SECONDS, progress: bool | None = None) -> list[CaseRun]:
     """Both cases at every rate in ``rates``."""
     return [run_case(c, r, duration=duration, progress=progress) for r in rates for c in (1, 2)]
 
@@ -208,9 +208,9 @@ def acceptance(rates: Sequence[float], *, duration: float = 20.0, progress: bool
 def reproduce(
     out: str | Path = "out",
     *,
-    rate_hz: float = 1000.0,
+    rate_hz: float = RATE_HZ,
     extra_rates: Sequence[float] = (),
-    duration: float = 20.0,
+    duration: float = RUN_SECONDS,
     progress: bool | None = None,
     dpi: int = 150,
 ) -> tuple[list[CaseRun], list[Path]]:

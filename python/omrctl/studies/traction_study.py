@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .._omrctl import Controller, Params, RobotModel
-from ..core.defaults import PAPER_XI0
+from ..core.defaults import PAPER_XI0, RUN_SECONDS
 from ..loop import simulate
 from ..world.mujoco.model import ModelOptions, engine_variants
 from ..world.mujoco.plant import MujocoPlant
@@ -80,7 +80,7 @@ def sizes(seconds: float) -> list[dict[str, Any]]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--seconds", type=float, default=RUN_SECONDS)
     ap.add_argument("--out", type=Path, default=None, help="write the figures as JSON here")
     ap.add_argument("--sizes", action="store_true", help="run the robot-size axis instead")
     args = ap.parse_args(argv)

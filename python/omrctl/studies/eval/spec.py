@@ -21,7 +21,7 @@ import numpy as np
 
 from ..._omrctl import Params
 from ...core._typing import FloatArray
-from ...core.defaults import TAIL_WINDOW
+from ...core.defaults import RATE_HZ, RUN_SECONDS, TAIL_WINDOW
 from ...core.presets import PRESETS
 from ...loop.baselines import Funnel
 from ...world.plant import Payload, PlantOptions, Slope, WheelFriction
@@ -443,8 +443,8 @@ class SuiteConfig:
         return cls(
             name="full",
             n_runs=200,
-            duration=20.0,
-            rate_hz=1000.0,
+            duration=RUN_SECONDS,
+            rate_hz=RATE_HZ,
             scenarios=tuple(SCENARIOS),
             disturbed_scenarios=tuple(SCENARIOS),
             sweep_rates=(100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0),

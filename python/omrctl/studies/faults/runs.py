@@ -10,7 +10,7 @@ import numpy as np
 
 from ..._omrctl import Controller, Params, Snapshot
 from ...core._typing import BoolArray, FloatArray
-from ...core.defaults import PAPER_XI0, TAIL_WINDOW
+from ...core.defaults import PAPER_XI0, RATE_HZ, TAIL_WINDOW
 from ...loop import Loop, Recorder
 from ...loop import run as run_loop
 from ...world.plant import Plant, PlantParams
@@ -96,7 +96,7 @@ def run(
     fault: Fault | None = None,
     *,
     duration: float = 30.0,
-    rate_hz: float = 1000.0,
+    rate_hz: float = RATE_HZ,
     case: int = 1,
     params: Params | None = None,
     freeze_above: float | None = None,

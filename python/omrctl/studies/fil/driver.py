@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ... import _omrctl
-from ...core.defaults import PAPER_XI0
+from ...core.defaults import PAPER_XI0, RATE_HZ, RUN_SECONDS
 from ...core.progress import Progress
 from ...world.references import Circle, Reference
 from ...world.sensors import EncoderCounts, PoseFixes, RateGyro
@@ -71,8 +71,8 @@ class FilConfig:
     """
 
     case: int = 1
-    duration: float = 20.0
-    rate_hz: float = 1000.0
+    duration: float = RUN_SECONDS
+    rate_hz: float = RATE_HZ
     xi0: tuple[float, float, float] = PAPER_XI0
     counts_per_rev: int = 2048
     gyro_sigma: float = 0.005

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 from ... import _omrctl
+from ...core.defaults import RATE_HZ
 from ...world.references import Circle
 from .codec import (
     DUTY_FULL,
@@ -85,7 +86,7 @@ class LoopbackDevice:
         estimator: _omrctl.EstimatorParams,
         model: _omrctl.RobotModel,
         *,
-        rate_hz: float = 1000.0,
+        rate_hz: float = RATE_HZ,
         watchdog: bool = True,
         mute_after: int | None = None,
         timing: WatchdogTiming = WatchdogTiming(),

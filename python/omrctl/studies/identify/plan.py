@@ -30,6 +30,7 @@ import numpy as np
 
 from ..._omrctl import GRAVITY, RobotModel
 from ...core._typing import FloatArray
+from ...core.defaults import RATE_HZ
 from ...world.plant import Plant, PlantParams
 from ...world.plant.params import RobotConstants
 
@@ -55,7 +56,7 @@ class PlanSpec:
     """What the profile must be (see the module docstring); units s, Hz, V, m."""
 
     duration: float = 10.0
-    rate_hz: float = 1000.0
+    rate_hz: float = RATE_HZ
     band: tuple[float, float] = (0.2, 3.0)
     kind: Kind = "multisine"
     radius: float = 1.0

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..._omrctl import Controller, Params, RobotModel
 from ...core._typing import FloatArray
-from ...core.defaults import PAPER_XI0
+from ...core.defaults import PAPER_XI0, RATE_HZ, RUN_SECONDS
 from ...loop import simulate
 from ...loop.log import Log, Playback, SensorSpec, raw_sample
 from ...loop.log.signals import h_rows, signals_of
@@ -45,7 +45,7 @@ from .plan import PlanSpec, plan
 
 __all__ = ["Truth", "closed_loop", "differentiated_fit", "excite", "grip_run", "main", "noisy_log", "spread"]
 
-RATE = 1000.0
+RATE = RATE_HZ
 
 
 class Truth:
@@ -296,7 +296,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m omrctl.studies.identify.study", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs/identify")
     ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--seconds", type=float, default=20.0, help="closed-loop run length (default 20)")
+    ap.add_argument(
+        "--seconds", type=float, default=RUN_SECONDS, help=f"closed-loop run length (default {RUN_SECONDS:g})"
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
