@@ -1,5 +1,6 @@
 """The baselines of the evaluation (omrctl.loop.baselines): computed torque, the PID bank
-and the voltage limit."""
+and the voltage limit, and that their funnel and robot model are the shared ones
+(omrctl.core.funnel, omrctl.world.plant.rows)."""
 
 from __future__ import annotations
 
@@ -7,8 +8,11 @@ import math
 
 import numpy as np
 
-from omrctl.loop.baselines import ComputedTorque, PDGains, PIDBank, PIDGains, limit_voltage
-from omrctl.world.plant import Plant, PlantParams
+import omrctl
+from omrctl.core.funnel import Funnel
+from omrctl.loop import baselines
+from omrctl.loop.baselines import ComputedTorque, ComputedTorqueBank, PDGains, PIDBank, PIDGains, limit_voltage
+from omrctl.world.plant import Plant, PlantBank, PlantParams, PlantRows
 
 
 def test_computed_torque_with_the_true_model_commands_the_wanted_acceleration() -> None:
@@ -52,3 +56,22 @@ def test_limit_voltage_keeps_the_direction() -> None:
     assert sat.tolist() == [True, False]
 
 
+def test_the_funnel_limit_and_model_are_the_shared_ones() -> None:
+    assert baselines.Funnel is Funnel and baselines.RobotModel is PlantRows
+    p = omrctl.Params.paper(1)
+    pid = PIDBank(PIDGains.from_bandwidth(2.0), 2)
+    assert pid.funnel == Funnel.of(p) and pid.u_max == p.u_max
+    z = np.zeros((2, 3))
+    out = pid.step(0.25, np.full((2, 3), 0.01), z, z, z, z)
+    np.testing.assert_array_equal(out.rho, np.broadcast_to(Funnel.of(p).rho(0.0), (2, 3)))
+
+
+def test_computed_torque_bank_inverts_the_plant_it_is_given() -> None:
+    rng = np.random.default_rng(8)
+    params = [PlantParams().perturbed(rng) for _ in range(6)]
+    plant = PlantBank(params)
+    plant.reset(rng.uniform(-1, 1, (6, 3)), rng.normal(0, 1, (6, 3)))
+    ct = ComputedTorqueBank(PDGains.from_bandwidth(4.0), PlantRows.of(params), u_max=math.inf)
+    z = np.zeros((6, 3))
+    out = ct.step(0.0, plant.xi, plant.xi_dot, z, z, z)
+    np.testing.assert_allclose(plant.acceleration(out.u), -16.0 * plant.xi - 8.0 * plant.xi_dot, atol=1e-12)

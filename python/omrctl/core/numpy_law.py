@@ -1,7 +1,8 @@
 """The pieces of the numpy transcription of the step (:mod:`omrctl.core.numpy_step`):
 the parameters as floats, the funnel (15)-(20), the fuzzy basis (25), the regressors
 (23) and (6), the sliding-mode gain with its sampled-data cap (31), (D4), and the
-voltage limit, for one controller and row by row."""
+voltage limit, for one controller and row by row.  The funnel's formula (15) is
+:mod:`omrctl.core.funnel`'s, the one every Python controller shares."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+
+from .funnel import bound
 
 __all__: list[str] = []  # private to omrctl.core.numpy_step
 
@@ -50,10 +53,7 @@ class _Gains:
 def _funnel(p: _Gains, age: Any, e: F64, e_dot: F64) -> tuple[F64, F64, F64, F64, Any, F64]:
     """The funnel (15) at ``age`` since the first step and the clamped ratio of the
     transformation (18)-(20): rho, rho_dot, rho_ddot, x, where the clamp acted, x_dot."""
-    dd = (p.rho_0 - p.rho_inf) * np.exp(-p.alpha_0 * age)
-    rho = p.rho_inf + dd
-    rho_dot = -p.alpha_0 * dd
-    rho_ddot = p.alpha_0 * p.alpha_0 * dd
+    rho, rho_dot, rho_ddot = bound(p.rho_0, p.rho_inf, p.alpha_0, age)
     x = e / rho
     over = np.abs(x) >= p.x_max
     x = np.where(over, np.where(x > 0.0, p.x_max, -p.x_max), x)

@@ -15,7 +15,8 @@ forces ``f = H^-T F`` (H^-1 in closed form (7)), and those by the voltages
 
     u_i = (r f_i + b_i omega_i) / a_i.
 
-:meth:`RobotModel.voltage_for` evaluates this with the model's own constants.
+:meth:`RobotModel.voltage_for` evaluates this; the model is the plant's own
+(:class:`omrctl.world.plant.PlantRows`, on the plant's kinematics), not a copy of it.
 
 * :class:`PIDBank`: one PID per world axis (x_p, y_p, theta) on e = xi - xi_d (13),
   with the reference acceleration fed forward, giving a wanted acceleration
@@ -46,7 +47,7 @@ without a meaning here are filled so that the closed-loop tools still work: ``u_
 ``u_s`` are zero (there is no blend), ``switch`` is 0 (there is no switch; it must be
 finite for :func:`omrctl.loop.metrics.compute_metrics`), and ``s``, ``eps``, ``s_hat`` and
 ``det`` are NaN.  ``rho`` is the prescribed funnel (15) the run is judged against
-(:class:`Funnel`, not used for control) and ``funnel_violated`` is ``|e_i| >= rho_i``;
+(:class:`Funnel`, :mod:`omrctl.core.funnel`'s, not used for control) and ``funnel_violated`` is ``|e_i| >= rho_i``;
 ``eta_hat`` is the eta the law used (zero for the PID); ``gain_capped`` is False (there is
 no sliding-mode gain).
 """
@@ -62,7 +63,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .._omrctl import Output, Params
-from ..world.plant import PHI, ArrayNonlinearity, PlantParams, section4_h_array
+from ..core.funnel import Funnel
+from ..world.plant import ArrayNonlinearity, PlantParams, PlantRows, section4_h_array
 
 __all__ = [
     "Funnel",
@@ -92,34 +94,6 @@ def _gain_rows(rows: Sequence[Sequence[float]], n: int, name: str) -> FloatArray
     return np.array(np.broadcast_to(a, (n, 3)))
 
 
-@dataclass(frozen=True)
-class Funnel:
-    """The prescribed performance bound (15), ``rho_i(t) = (rho_0 - rho_inf) e^{-alpha_0 t}
-    + rho_inf``, with t counted from the first step (as the core does, D2)."""
-
-    rho_0: tuple[float, float, float] = (0.5, 0.5, 0.5)
-    rho_inf: tuple[float, float, float] = (0.05, 0.05, 0.05)
-    alpha_0: tuple[float, float, float] = (0.5, 0.5, 0.5)
-
-    @classmethod
-    def of(cls, params: Params) -> Funnel:
-        """The funnel of a controller's parameters."""
-
-        def t3(a: FloatArray) -> tuple[float, float, float]:
-            return (float(a[0]), float(a[1]), float(a[2]))
-
-        return cls(t3(params.rho_0), t3(params.rho_inf), t3(params.alpha_0))
-
-    def rho(self, t: float | FloatArray) -> FloatArray:
-        """rho(t): shape (3,) for a scalar t, (N, 3) for t of shape (N,)."""
-        r0 = np.asarray(self.rho_0)
-        ri = np.asarray(self.rho_inf)
-        a0 = np.asarray(self.alpha_0)
-        ts = np.asarray(t, dtype=np.float64)
-        out: FloatArray = (r0 - ri) * np.exp(-a0 * ts[..., None]) + ri
-        return out
-
-
 def limit_voltage(u: FloatArray, u_max: float) -> tuple[FloatArray, BoolArray]:
     """Scale each row of u (N, 3) uniformly so that ``max_i |u_i| <= u_max`` (the
     direction is kept, as in the core's D5).  Returns the limited u and the rows where
@@ -133,70 +107,12 @@ def limit_voltage(u: FloatArray, u_max: float) -> tuple[FloatArray, BoolArray]:
     return limited, sat
 
 
-@dataclass(frozen=True)
-class RobotModel:
-    """Constants of (11)-(12) for N robots, as arrays (one row per robot).
+_U_MAX: float = Params.paper(1).u_max
+"""The default voltage limit [V]: the core's (its parameter table's ``u_max``)."""
 
-    Attributes:
-        m, J, r, l: shape (N,).
-        a, b: motor constants, shape (N, 3).
-    """
-
-    m: FloatArray
-    J: FloatArray
-    r: FloatArray
-    l: FloatArray
-    a: FloatArray
-    b: FloatArray
-
-    @classmethod
-    def of(cls, params: PlantParams | Sequence[PlantParams], n: int = 1) -> RobotModel:
-        """From one parameter set repeated n times, or one set per row."""
-        plist = [params] * n if isinstance(params, PlantParams) else list(params)
-        if not plist:
-            raise ValueError("RobotModel needs at least one robot")
-        return cls(
-            m=np.array([p.m for p in plist]),
-            J=np.array([p.J for p in plist]),
-            r=np.array([p.r for p in plist]),
-            l=np.array([p.l for p in plist]),
-            a=np.array([p.a for p in plist]),
-            b=np.array([p.b for p in plist]),
-        )
-
-    def __len__(self) -> int:
-        return int(self.m.size)
-
-    def _angles(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
-        ang = theta[:, None] + np.asarray(PHI)
-        return np.sin(ang), np.cos(ang)
-
-    def voltage_for(self, xi: FloatArray, xi_dot: FloatArray, force: FloatArray) -> FloatArray:
-        """Wheel voltages that produce the generalised force ``force`` (N, 3) at the state
-        (xi, xi_dot): ``f = H^-T F`` (7), ``u_i = (r f_i + b_i omega_i) / a_i``."""
-        sn, cs = self._angles(xi[:, 2])
-        lw = (self.l * xi_dot[:, 2])[:, None]
-        hv = -sn * xi_dot[:, 0:1] + cs * xi_dot[:, 1:2] + lw  # H xi_dot = r omega
-        f = (2.0 / 3.0) * (-sn * force[:, 0:1] + cs * force[:, 1:2] + (force[:, 2] / (2.0 * self.l))[:, None])
-        r = self.r[:, None]
-        u: FloatArray = (r * f + self.b * hv / r) / self.a
-        return u
-
-    def mass_times(self, acc: FloatArray) -> FloatArray:
-        """M a for accelerations a (N, 3), M = diag(m, m, J) (12)."""
-        out: FloatArray = acc.copy()
-        out[:, 0] *= self.m
-        out[:, 1] *= self.m
-        out[:, 2] *= self.J
-        return out
-
-    def mass_inv_times(self, force: FloatArray) -> FloatArray:
-        """M^-1 F for generalised forces F (N, 3)."""
-        out: FloatArray = force.copy()
-        out[:, 0] /= self.m
-        out[:, 1] /= self.m
-        out[:, 2] /= self.J
-        return out
+RobotModel = PlantRows
+"""The robot model the baselines invert: the plant's :class:`~omrctl.world.plant.PlantRows`
+(``RobotModel.of(plant_params)``)."""
 
 
 def _bandwidth(omega: float) -> float:
@@ -432,7 +348,7 @@ class PIDBank(_WorldFrameBank):
         *,
         nominal: PlantParams | None = None,
         funnel: Funnel | None = None,
-        u_max: float = 12.0,
+        u_max: float = _U_MAX,
     ) -> None:
         super().__init__(n, funnel if funnel is not None else Funnel(), u_max)
         g = [gains] if isinstance(gains, PIDGains) else list(gains)
@@ -481,7 +397,7 @@ class ComputedTorqueBank(_WorldFrameBank):
         h: ArrayNonlinearity | None = section4_h_array,
         use_eta: bool = True,
         funnel: Funnel | None = None,
-        u_max: float = 12.0,
+        u_max: float = _U_MAX,
     ) -> None:
         super().__init__(len(model), funnel if funnel is not None else Funnel(), u_max)
         g = [gains] if isinstance(gains, PDGains) else list(gains)
@@ -497,26 +413,13 @@ class ComputedTorqueBank(_WorldFrameBank):
         # u = B^-1 (acc - eta): voltage_for compensates the friction part of eta, and h
         # is taken off the wanted force.
         force = self.model.mass_times(acc)
-        eta = -self._friction_accel(x, xd)
+        eta = -self.model.damping_accel(x, xd)
         if self.h is not None:
             hv = self.h(x, xd)
             force = force - hv
             eta = eta + self.model.mass_inv_times(hv)
         u = self.model.voltage_for(x, xd, force)
         return self._output(ts, dt, e, u, eta)
-
-    def _friction_accel(self, xi: FloatArray, xi_dot: FloatArray) -> FloatArray:
-        """M^-1 r^-2 H^T I_b H xi_dot, the friction part of -eta (24)."""
-        m = self.model
-        ang = xi[:, 2][:, None] + np.asarray(PHI)
-        sn, cs = np.sin(ang), np.cos(ang)
-        hv = -sn * xi_dot[:, 0:1] + cs * xi_dot[:, 1:2] + (m.l * xi_dot[:, 2])[:, None]
-        fb = m.b * hv / (m.r**2)[:, None]
-        out = np.empty_like(xi)
-        out[:, 0] = -(sn * fb).sum(axis=1) / m.m
-        out[:, 1] = (cs * fb).sum(axis=1) / m.m
-        out[:, 2] = m.l * fb.sum(axis=1) / m.J
-        return out
 
 
 class _Single:
@@ -553,7 +456,7 @@ class PID(_Single):
         *,
         nominal: PlantParams | None = None,
         funnel: Funnel | None = None,
-        u_max: float = 12.0,
+        u_max: float = _U_MAX,
     ) -> None:
         self._bank = PIDBank(gains, 1, nominal=nominal, funnel=funnel, u_max=u_max)
 
@@ -569,7 +472,7 @@ class ComputedTorque(_Single):
         h: ArrayNonlinearity | None = section4_h_array,
         use_eta: bool = True,
         funnel: Funnel | None = None,
-        u_max: float = 12.0,
+        u_max: float = _U_MAX,
     ) -> None:
         model = RobotModel.of(plant if plant is not None else PlantParams())
         self._bank = ComputedTorqueBank(gains, model, h=h, use_eta=use_eta, funnel=funnel, u_max=u_max)

@@ -21,8 +21,9 @@ import numpy as np
 from ..._omrctl import ControllerBank
 from ...core._typing import FloatArray
 from ...core.defaults import PAPER_XI0
+from ...core.funnel import Funnel
 from ...loop import Accumulate, Delayed, Noisy, Recorder, RowNoise, Sensor, SupplyLimit, run
-from ...loop.baselines import ComputedTorqueBank, Funnel, PDGains, PIDBank, PIDGains, RobotModel
+from ...loop.baselines import ComputedTorqueBank, PDGains, PIDBank, PIDGains, RobotModel
 from ...loop.metrics import RUN_SUMMARIES, MetricsAccumulator
 from ...world.plant import PlantBank, PlantOptions, PlantParams
 from ...world.references import Reference

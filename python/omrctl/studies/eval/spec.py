@@ -22,8 +22,8 @@ import numpy as np
 from ..._omrctl import Params
 from ...core._typing import FloatArray
 from ...core.defaults import TAIL_WINDOW
+from ...core.funnel import Funnel
 from ...core.presets import PRESETS
-from ...loop.baselines import Funnel
 from ...world.plant import Payload, PlantOptions, Slope, WheelFriction
 from ...world.references import Circle, FigureEight, LineWithHeading, Reference
 

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from ... import _omrctl
+from ...core.funnel import Funnel
 from ...loop import SimResult, metrics_of
-from ...loop.baselines import Funnel
 from .codec import Status
 from .driver import FilConfig, FilTrace
 from .faults import Fate

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ... import _omrctl
-from ...loop.baselines import Funnel
+from ...core.funnel import Funnel
 from .codec import DUTY_FULL
 from .driver import FilTrace
 

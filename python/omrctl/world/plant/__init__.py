@@ -9,7 +9,8 @@ input held over each control period (zero-order hold):
   evaluation; it satisfies the closed loop's plant protocol
   (:class:`omrctl.loop.PlantLike`), and :class:`Plant` is its one-row fast path.
 
-:class:`PlantParams` holds the robot's constants, :class:`PlantOptions` the unmodelled
+:class:`PlantParams` holds the robot's constants (:class:`PlantRows` those of N robots as
+arrays, with (11) read backwards for the baselines' model), :class:`PlantOptions` the unmodelled
 dynamics beyond the paper's (wheel friction, a payload with an offset centre of mass, a
 floor slope, a scaled h).  The measurement models on 3-vectors (:class:`SensorNoise`,
 :class:`WheelSpeedNoise`, :class:`DelayLine`) are here too.
@@ -18,9 +19,19 @@ floor slope, a scaled h).  The measurement models on 3-vectors (:class:`SensorNo
 from ...core._typing import Vec3, Vec3Like
 from .bank import PlantBank
 from .dynamics import PHI
-from .kinematics import h_matrix, h_matrix_inv, velocity_from_wheel_speeds, wheel_speeds
+from .kinematics import (
+    h_inv_t_times_rows,
+    h_matrix,
+    h_matrix_inv,
+    h_rows,
+    h_t_times_rows,
+    h_times_rows,
+    velocity_from_wheel_speeds,
+    wheel_speeds,
+)
 from .options import Payload, PlantOptions, Slope, WheelFriction
 from .params import PlantParams
+from .rows import PlantRows
 from .scalar import Plant
 from .sensing import DelayLine, SensorNoise, WheelSpeedNoise
 from .unknown import (
@@ -42,6 +53,7 @@ __all__ = [
     "ArrayNonlinearity",
     "ArrayDisturbance",
     "PlantParams",
+    "PlantRows",
     "PlantOptions",
     "WheelFriction",
     "Payload",
@@ -53,6 +65,10 @@ __all__ = [
     "zero_h",
     "h_matrix",
     "h_matrix_inv",
+    "h_rows",
+    "h_times_rows",
+    "h_t_times_rows",
+    "h_inv_t_times_rows",
     "wheel_speeds",
     "velocity_from_wheel_speeds",
     "SensorNoise",

@@ -11,7 +11,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ...core._typing import FloatArray
-from .dynamics import PHI, Accel, RowConstants, build_accel, kinetic_energy, rk4, row_constants, substeps_for
+from .dynamics import Accel, RowConstants, build_accel, kinetic_energy, rk4, row_constants, substeps_for
+from .kinematics import h_rows, h_times_rows
 from .options import PlantOptions
 from .params import PlantParams
 from .unknown import ArrayDisturbance, ArrayNonlinearity, component_terms, section4_h_array
@@ -128,13 +129,8 @@ class PlantBank:
 
     def wheel_speeds(self) -> FloatArray:
         """omega = r^-1 H xi_dot (5) for all robots, (N, 3)."""
-        ang = self.xi[:, 2:3] + np.asarray(PHI)
-        v = (
-            -np.sin(ang) * self.xi_dot[:, 0:1]
-            + np.cos(ang) * self.xi_dot[:, 1:2]
-            + (self._k.l * self.xi_dot[:, 2])[:, None]
-        )
-        omega: FloatArray = v * self._k.inv_r[:, None]
+        sin, cos = h_rows(self.xi[:, 2])
+        omega: FloatArray = h_times_rows(sin, cos, self._k.l, self.xi_dot) * self._k.inv_r[:, None]
         return omega
 
     def kinetic_energy(self) -> FloatArray:

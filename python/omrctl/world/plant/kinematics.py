@@ -1,5 +1,10 @@
 """Kinematics of the three-wheeled base: H(theta) of (6), its inverse (7), and the
-wheel speeds of (5) and Algorithm 1 line 4."""
+wheel speeds of (5) and Algorithm 1 line 4.
+
+Each exists for one robot on Python floats and for N robots on numpy rows (the ``*_rows``
+functions, with H's angles from :func:`h_rows` computed once per step): the rows form is
+what :class:`~omrctl.world.plant.PlantBank` and :class:`~omrctl.world.plant.PlantRows` (the
+baselines' model) evaluate."""
 
 from __future__ import annotations
 
@@ -10,7 +15,16 @@ import numpy as np
 from ...core._typing import FloatArray, Vec3, Vec3Like
 from .dynamics import PHI
 
-__all__ = ["h_matrix", "h_matrix_inv", "wheel_speeds", "velocity_from_wheel_speeds"]
+__all__ = [
+    "h_matrix",
+    "h_matrix_inv",
+    "wheel_speeds",
+    "velocity_from_wheel_speeds",
+    "h_rows",
+    "h_times_rows",
+    "h_t_times_rows",
+    "h_inv_t_times_rows",
+]
 
 
 def h_matrix(theta: float, l: float) -> FloatArray:
@@ -48,3 +62,33 @@ def velocity_from_wheel_speeds(theta: float, omega: Vec3Like, r: float, l: float
         k * (c[0] * o1 + c[1] * o2 + c[2] * o3),
         k * (o1 + o2 + o3) / (2.0 * l),
     )
+
+
+def h_rows(theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``sin(theta + phi_i)`` and ``cos(theta + phi_i)`` for N headings theta (N,), each
+    (N, 3): row i of H(theta) (6) is ``[-sin_i, cos_i, l]``."""
+    ang = theta[:, None] + np.asarray(PHI)
+    return np.sin(ang), np.cos(ang)
+
+
+def h_times_rows(sin: FloatArray, cos: FloatArray, l: FloatArray, xi_dot: FloatArray) -> FloatArray:
+    """``H(theta) xi_dot = r omega`` (5) for N robots: the angles of :func:`h_rows`, the
+    wheel distances l (N,) and the velocities xi_dot (N, 3)."""
+    out: FloatArray = -sin * xi_dot[:, 0:1] + cos * xi_dot[:, 1:2] + (l * xi_dot[:, 2])[:, None]
+    return out
+
+
+def h_t_times_rows(sin: FloatArray, cos: FloatArray, l: FloatArray, f: FloatArray) -> FloatArray:
+    """``H(theta)^T f`` for N robots: the generalised force of the wheel forces f (N, 3)."""
+    out = np.empty_like(f)
+    out[:, 0] = -(sin * f).sum(axis=1)
+    out[:, 1] = (cos * f).sum(axis=1)
+    out[:, 2] = l * f.sum(axis=1)
+    return out
+
+
+def h_inv_t_times_rows(sin: FloatArray, cos: FloatArray, l: FloatArray, force: FloatArray) -> FloatArray:
+    """``H(theta)^-T F`` for N robots by the closed form (7): the wheel forces f (N, 3)
+    with ``H^T f = F`` for the generalised forces F (N, 3)."""
+    out: FloatArray = (2.0 / 3.0) * (-sin * force[:, 0:1] + cos * force[:, 1:2] + (force[:, 2] / (2.0 * l))[:, None])
+    return out
