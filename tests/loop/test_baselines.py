@@ -1,6 +1,6 @@
 """The baselines of the evaluation (omrctl.loop.baselines): computed torque, the PID bank
-and the voltage limit, and that their funnel and robot model are the shared ones
-(omrctl.core.funnel, omrctl.world.plant.rows)."""
+and the voltage limit, and that their funnel, limit and robot model are the shared ones
+(omrctl.core.funnel, omrctl.core.saturation, omrctl.world.plant.rows)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import numpy as np
 
 import omrctl
 from omrctl.core.funnel import Funnel
+from omrctl.core.saturation import saturate
 from omrctl.loop import baselines
 from omrctl.loop.baselines import ComputedTorque, ComputedTorqueBank, PDGains, PIDBank, PIDGains, limit_voltage
 from omrctl.world.plant import Plant, PlantBank, PlantParams, PlantRows
@@ -64,6 +65,23 @@ def test_the_funnel_limit_and_model_are_the_shared_ones() -> None:
     z = np.zeros((2, 3))
     out = pid.step(0.25, np.full((2, 3), 0.01), z, z, z, z)
     np.testing.assert_array_equal(out.rho, np.broadcast_to(Funnel.of(p).rho(0.0), (2, 3)))
+
+
+def test_the_baselines_limit_their_voltage_as_the_core_does() -> None:
+    # many saturating commands: the limited u is the shared limit's, bit for bit (the peak
+    # wheel at u_max exactly, as the core's D5)
+    rng = np.random.default_rng(4)
+    n = 400
+    xi, xi_dot = rng.uniform(-1, 1, (n, 3)), rng.normal(0, 1, (n, 3))
+    z = np.zeros((n, 3))
+    model = PlantRows.of(PlantParams(), n)
+    free = ComputedTorqueBank(PDGains.from_bandwidth(8.0), model, u_max=math.inf).step(0.0, xi, xi_dot, z, z, z)
+    limited = ComputedTorqueBank(PDGains.from_bandwidth(8.0), model, u_max=3.0).step(0.0, xi, xi_dot, z, z, z)
+    want, _, sat = saturate(free.u, 3.0)
+    assert 0.5 < sat.mean() < 1.0
+    np.testing.assert_array_equal(limited.u, want)
+    np.testing.assert_array_equal(limited.saturated, sat)
+    assert np.all(np.abs(limited.u).max(axis=1)[sat] == 3.0)
 
 
 def test_computed_torque_bank_inverts_the_plant_it_is_given() -> None:

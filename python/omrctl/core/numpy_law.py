@@ -1,8 +1,9 @@
 """The pieces of the numpy transcription of the step (:mod:`omrctl.core.numpy_step`):
 the parameters as floats, the funnel (15)-(20), the fuzzy basis (25), the regressors
-(23) and (6), the sliding-mode gain with its sampled-data cap (31), (D4), and the
-voltage limit, for one controller and row by row.  The funnel's formula (15) is
-:mod:`omrctl.core.funnel`'s, the one every Python controller shares."""
+(23) and (6) and the sliding-mode gain with its sampled-data cap (31), (D4), for one
+controller and row by row.  The funnel's formula (15) is :mod:`omrctl.core.funnel`'s and
+the voltage limit (D5) :mod:`omrctl.core.saturation`'s, the ones every Python controller
+shares."""
 
 from __future__ import annotations
 
@@ -181,22 +182,6 @@ def _gain(p: _Gains, dt: float, g_inv: F64, s: F64, eta_psi: F64) -> tuple[float
     return k, gain_capped
 
 
-def _limit(u: F64, u_max: float) -> tuple[F64, float, bool]:
-    """The voltage limit: (u scaled so the peak wheel is at u_max, the scale κ, saturated)."""
-    peak = float(np.abs(u).max())
-    if peak > u_max:
-        kappa = u_max / peak
-        i = int(np.argmax(np.abs(u)))
-        sign = -1.0 if u[i] < 0.0 else 1.0
-        u = np.clip(u * kappa, -u_max, u_max)
-        u[i] = sign * u_max  # the peak wheel at the limit exactly, as the core
-        saturated = True
-    else:
-        kappa = 1.0
-        saturated = False
-    return u, kappa, saturated
-
-
 def _regressors_rows(p: _Gains, xi: F64, xi_dot: F64) -> tuple[F64, F64, F64]:
     """Y_aᵀ(θ) (23), H(θ) (6) and the fuzzy basis Y_b (25), row by row."""
     n = xi.shape[0]
@@ -231,21 +216,6 @@ def _gain_rows(p: _Gains, dt: F64, g_inv: F64, s: F64, eta_psi: F64) -> tuple[F6
     gain_capped = k > cap
     k = np.minimum(k, cap)
     return k, gain_capped
-
-
-def _limit_rows(u: F64, u_max: float) -> tuple[F64, Any, npt.NDArray[np.bool_]]:
-    """The voltage limit per row: (u, the scale κ, saturated)."""
-    n = u.shape[0]
-    peak = np.abs(u).max(axis=1)
-    saturated = peak > u_max
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = np.where(saturated, u_max / peak, 1.0)
-    limited = np.clip(u * kappa[:, None], -u_max, u_max)
-    imax = np.argmax(np.abs(u), axis=1)
-    rows = np.arange(n)
-    limited[rows, imax] = np.where(u[rows, imax] < 0.0, -u_max, u_max)
-    u = np.where(saturated[:, None], limited, u)
-    return u, kappa, saturated
 
 
 def _inputs_rows(n: int, t: Any, *vectors: Any) -> tuple[Any, ...]:

@@ -44,12 +44,11 @@ from .numpy_law import (
     _Gains,
     _inputs,
     _inputs_rows,
-    _limit,
-    _limit_rows,
     _no_traction_limit,
     _regressors,
     _regressors_rows,
 )
+from .saturation import saturate
 
 F64 = npt.NDArray[np.float64]
 
@@ -220,14 +219,14 @@ class NumpyController:
         k, gain_capped = _gain(p, dt, g_inv, s, eta_psi)
         u_s = -(h_mat @ (g_inv * s)) * k * (1.0 - q)
         u = u_a + u_s
-        u, kappa, saturated = _limit(u, p.u_max)
+        u, kappa, saturated = saturate(u, p.u_max)  # kappa and saturated 0-d here
 
         out = NumpyOutput(
             u=u, u_a=u_a, u_s=u_s, switch=q, s=s, eps=eps, e=e, rho=rho, det=det, s_hat=s_hat, eta_hat=eta_hat,
-            dt=dt, force_scale=1.0, saturated=saturated, traction_limited=False, funnel_violated=violated,
+            dt=dt, force_scale=1.0, saturated=bool(saturated), traction_limited=False, funnel_violated=violated,
             gain_capped=gain_capped,
         )  # fmt: skip
-        q_u_a_new = u_a * kappa
+        q_u_a_new = u_a * float(kappa)
         for name in _NUMBERS:
             if not np.isfinite(getattr(out, name)).all():
                 raise ValueError(f"inputs are finite but too large: computed `{name}` overflowed")
@@ -357,7 +356,7 @@ class NumpyBank:
         k, gain_capped = _gain_rows(p, dt, g_inv, s, eta_psi)
         u_s = (-np.einsum("nij,nj->ni", h_mat, g_inv * s) * k[:, None]) * (1.0 - q)[:, None]
         u = u_a + u_s
-        u, kappa, saturated = _limit_rows(u, p.u_max)
+        u, kappa, saturated = saturate(u, p.u_max)
 
         out = NumpyOutput(
             u=u, u_a=u_a, u_s=u_s, switch=q, s=s, eps=eps, e=e, rho=rho, det=det, s_hat=s_hat, eta_hat=eta_hat,

@@ -32,8 +32,9 @@ forces ``f = H^-T F`` (H^-1 in closed form (7)), and those by the voltages
   an upper bound for any adaptive law.  ``use_eta=False`` drops h (friction is still
   compensated), to show what modelling h is worth.
 
-Both apply the same voltage limit as the core (direction-preserving uniform scaling,
-``u <- kappa u`` with ``kappa = min(1, u_max / max_i |u_i|)``).
+Both apply the core's voltage limit D5 (direction-preserving uniform scaling,
+``u <- kappa u`` with ``kappa = min(1, u_max / max_i |u_i|)``), the one function the numpy
+oracle of the step uses too (:func:`omrctl.core.saturation.saturate`).
 
 Gains come from a closed-loop bandwidth omega [rad/s]: :meth:`PIDGains.from_bandwidth`
 places the three poles of each axis ``e''' + K_d e'' + K_p e' + K_i e = 0`` at -omega
@@ -64,6 +65,7 @@ import numpy.typing as npt
 
 from .._omrctl import Output, Params
 from ..core.funnel import Funnel
+from ..core.saturation import saturate
 from ..world.plant import ArrayNonlinearity, PlantParams, PlantRows, section4_h_array
 
 __all__ = [
@@ -96,14 +98,9 @@ def _gain_rows(rows: Sequence[Sequence[float]], n: int, name: str) -> FloatArray
 
 def limit_voltage(u: FloatArray, u_max: float) -> tuple[FloatArray, BoolArray]:
     """Scale each row of u (N, 3) uniformly so that ``max_i |u_i| <= u_max`` (the
-    direction is kept, as in the core's D5).  Returns the limited u and the rows where
-    the limit acted."""
-    peak = np.abs(u).max(axis=1)
-    sat = peak > u_max
-    if not sat.any():
-        return u, sat
-    kappa = np.where(sat, u_max / np.where(sat, peak, 1.0), 1.0)
-    limited: FloatArray = np.clip(u * kappa[:, None], -u_max, u_max)
+    direction is kept): the core's limit D5, :func:`omrctl.core.saturation.saturate`.
+    Returns the limited u and the rows where the limit acted."""
+    limited, _, sat = saturate(u, u_max)
     return limited, sat
 
 
