@@ -48,9 +48,9 @@ without a meaning here are filled so that the closed-loop tools still work: ``u_
 ``u_s`` are zero (there is no blend), ``switch`` is 0 (there is no switch; it must be
 finite for :func:`omrctl.loop.metrics.compute_metrics`), and ``s``, ``eps``, ``s_hat`` and
 ``det`` are NaN.  ``rho`` is the prescribed funnel (15) the run is judged against
-(:class:`Funnel`, :mod:`omrctl.core.funnel`'s, not used for control) and ``funnel_violated`` is ``|e_i| >= rho_i``;
-``eta_hat`` is the eta the law used (zero for the PID); ``gain_capped`` is False (there is
-no sliding-mode gain).
+(:class:`Funnel`, :mod:`omrctl.core.funnel`'s, not used for control) and
+``funnel_violated`` is ``|e_i| >= rho_i``; ``eta_hat`` is the eta the law used (zero for
+the PID); ``gain_capped`` is False (there is no sliding-mode gain).
 """
 
 from __future__ import annotations
