@@ -98,9 +98,30 @@
 #define OMRCTL_PARAM_LIMIT 1e6
 
 /**
+ * Words of the parameters in the trace format (`omrctl_params_from_words`).
+ */
+#define OMRCTL_PARAM_WORDS 265
+
+/**
  * 64-bit words of `omrctl_estimator`.
  */
 #define OMRCTL_ESTIMATOR_WORDS 640
+
+/**
+ * 64-bit words of `omrctl_estimator8`.
+ */
+#define OMRCTL_ESTIMATOR8_WORDS 320
+
+/**
+ * Samples of past history `omrctl_estimator` keeps (a fix may be up to this many
+ * samples minus one old).
+ */
+#define OMRCTL_ESTIMATOR_HISTORY 64
+
+/**
+ * Samples of past history `omrctl_estimator8` keeps.
+ */
+#define OMRCTL_ESTIMATOR8_HISTORY 8
 
 /**
  * A function's result: `OMRCTL_OK` (0) or one of the `OMRCTL_ERR_*` codes.
@@ -686,6 +707,69 @@ typedef struct {
 } omrctl_estimator_output;
 
 /**
+ * An estimator's runtime state without its history of past samples, as plain data:
+ * keep it (e.g. in RAM that survives a reset) and hand it to `omrctl_estimator_restore`
+ * or `omrctl_estimator8_restore`. A restored estimator starts with an empty history, so
+ * a fix measured before the snapshot cannot be fused after it. Only meaningful for an
+ * estimator with the same parameters.
+ */
+typedef struct {
+  /**
+   * The filter state (ν_x, ν_y, ω, b): body velocity and gyro bias (E1).
+   */
+  float x[4];
+  /**
+   * Its covariance, 4×4 row-major: `p[4 * i + j]` is P(i, j).
+   */
+  float p[16];
+  /**
+   * The pose ξ̂ (m, m, rad).
+   */
+  float pose[3];
+  /**
+   * Its covariance, 3×3 column-major: `p_pose[i + 3 * j]` is element (i, j).
+   */
+  float p_pose[9];
+  /**
+   * The signed low-passed normalised wheel innovations (E7).
+   */
+  float score[3];
+  /**
+   * The part of the fixes' corrections not yet passed to the output pose (E11).
+   */
+  float offset[3];
+  /**
+   * The slip flags of the last update.
+   */
+  bool slipping[3];
+  /**
+   * Accepted updates since initialisation or reset.
+   */
+  uint64_t steps;
+  /**
+   * The encoder counters of the last accepted update.
+   */
+  uint32_t counts_prev[3];
+  /**
+   * Pose fixes refused by the gate in a row (E9').
+   */
+  uint32_t rejections;
+  /**
+   * The tick counter of the last accepted update.
+   */
+  uint32_t ticks_prev;
+} omrctl_estimator_state;
+
+/**
+ * Storage for one estimator with an 8-sample history (`omrctl_estimator8_*`), provided
+ * by the caller. Opaque; initialise it with `omrctl_estimator8_init` before any other
+ * use.
+ */
+typedef struct {
+  uint64_t _opaque[OMRCTL_ESTIMATOR8_WORDS];
+} omrctl_estimator8;
+
+/**
  * Success.
  */
 #define OMRCTL_OK 0
@@ -941,6 +1025,78 @@ omrctl_status omrctl_estimator_update(omrctl_estimator *est, const omrctl_estima
  * `OMRCTL_ERR_NULL` or `OMRCTL_ERR_UNINITIALISED`.
  */
 omrctl_status omrctl_estimator_reset(omrctl_estimator *est);
+
+/**
+ * Writes the estimator's runtime state without its history to `*state` (see
+ * `omrctl_estimator_state`). `OMRCTL_OK`, `OMRCTL_ERR_NULL` or `OMRCTL_ERR_UNINITIALISED`.
+ */
+omrctl_status omrctl_estimator_snapshot(const omrctl_estimator *est, omrctl_estimator_state *state);
+
+/**
+ * Replaces the estimator's runtime state by `*state` (from an estimator with the same
+ * parameters, e.g. before a reset) with an empty history: the next update continues
+ * from it. Returns `OMRCTL_OK`, `OMRCTL_ERR_NULL`, `OMRCTL_ERR_UNINITIALISED` or
+ * `OMRCTL_ERR_STATE` (the core's checks refused it: a non-finite value, a negative
+ * variance; the state is then unchanged).
+ */
+omrctl_status omrctl_estimator_restore(omrctl_estimator *est, const omrctl_estimator_state *state);
+
+/**
+ * Makes `input->counts` and `input->ticks` the encoders' and the tick counter's
+ * reference, changing nothing else (no update: after a stall or a reboot, the next
+ * update's interval and encoder increments are measured from this sample). Returns
+ * `OMRCTL_OK`, `OMRCTL_ERR_NULL`, `OMRCTL_ERR_UNINITIALISED` or `OMRCTL_ERR_STATE`.
+ */
+omrctl_status omrctl_estimator_reanchor(omrctl_estimator *est, const omrctl_estimator_input *input);
+
+/**
+ * `omrctl_estimator_init` for the 8-sample estimator.
+ */
+omrctl_status omrctl_estimator8_init(omrctl_estimator8 *est, const omrctl_estimator_params *params, const omrctl_model *model, float tick_period_s);
+
+/**
+ * `omrctl_estimator_update` for the 8-sample estimator (a fix older than 7 samples is
+ * refused: `fix_rejected`).
+ */
+omrctl_status omrctl_estimator8_update(omrctl_estimator8 *est, const omrctl_estimator_input *input, omrctl_estimator_output *output);
+
+/**
+ * `omrctl_estimator_reset` for the 8-sample estimator.
+ */
+omrctl_status omrctl_estimator8_reset(omrctl_estimator8 *est);
+
+/**
+ * `omrctl_estimator_snapshot` for the 8-sample estimator.
+ */
+omrctl_status omrctl_estimator8_snapshot(const omrctl_estimator8 *est, omrctl_estimator_state *state);
+
+/**
+ * `omrctl_estimator_restore` for the 8-sample estimator.
+ */
+omrctl_status omrctl_estimator8_restore(omrctl_estimator8 *est, const omrctl_estimator_state *state);
+
+/**
+ * `omrctl_estimator_reanchor` for the 8-sample estimator.
+ */
+omrctl_status omrctl_estimator8_reanchor(omrctl_estimator8 *est, const omrctl_estimator_input *input);
+
+/**
+ * `*s, *c = sin x, cos x` in float with the core's `sin_cos_f32` (what the Rust firmware
+ * computes its on-board references with, so C and Rust agree on every bit). Returns
+ * `OMRCTL_OK` or `OMRCTL_ERR_NULL`.
+ */
+omrctl_status omrctl_sin_cos_f32(float x, float *s, float *c);
+
+/**
+ * Fills `*params` from `n_words` words in the trace format's parameter order
+ * (`OMRCTL_PARAM_WORDS` of them: every field of the table, floats as their bits, written
+ * on the host, e.g. by a build step, so that a firmware embeds the very bits the host
+ * computed without the code that computes them), with `tick_period_s`. Returns
+ * `OMRCTL_OK`, `OMRCTL_ERR_NULL`, or `OMRCTL_ERR_PARAM` (`n_words` is not
+ * `OMRCTL_PARAM_WORDS`, or a word is no value of its field; `*params` is then not
+ * written). The values are validated by `omrctl_init_params`.
+ */
+omrctl_status omrctl_params_from_words(const uint32_t *words, size_t n_words, float tick_period_s, omrctl_params *params);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -1,23 +1,34 @@
 //! The estimator's C interface (`omrctl_estimator_*`): the core's `estimate` module in
-//! `f32` with a 64-sample history, in caller-provided storage like the controller. The
+//! `f32` with a 64-sample history, in caller-provided storage like the controller; and
+//! `omrctl_estimator8_*`, the same with an 8-sample history (fixes up to 7 samples old),
+//! a fifth of the storage and of the update's copies (a control loop whose fixes carry
+//! no age, such as the firmware-in-the-loop one). The
 //! parameter and output structs are generated from the core's tables
 //! (`estimator_gen.rs`, by the test `generated_sources_are_up_to_date`); the conversions
 //! below destructure them exhaustively through the same tables.
 
 use super::{
     model_from_c, omrctl_model, omrctl_status, OMRCTL_ERR_INTERVAL, OMRCTL_ERR_NON_FINITE,
-    OMRCTL_ERR_OVERFLOW, OMRCTL_ERR_PARAM, OMRCTL_ERR_TIME_NOT_INCREASING,
+    OMRCTL_ERR_OVERFLOW, OMRCTL_ERR_PARAM, OMRCTL_ERR_STATE, OMRCTL_ERR_TIME_NOT_INCREASING,
     OMRCTL_ERR_UNINITIALISED, OMRCTL_OK,
 };
 pub use crate::estimator_gen::{omrctl_estimator_output, omrctl_estimator_params};
 use core::mem::{align_of, size_of, MaybeUninit};
 use nalgebra::Vector3;
 use omrctl_core::{
-    DefaultEstimator, EstimateError, EstimatorInput, EstimatorOutput, EstimatorParams, PoseFix,
+    EstimateError, Estimator, EstimatorInput, EstimatorOutput, EstimatorParams, EstimatorState,
+    PoseFix,
 };
 
 /// 64-bit words of `omrctl_estimator`.
 pub const OMRCTL_ESTIMATOR_WORDS: usize = 640;
+/// 64-bit words of `omrctl_estimator8`.
+pub const OMRCTL_ESTIMATOR8_WORDS: usize = 320;
+/// Samples of past history `omrctl_estimator` keeps (a fix may be up to this many
+/// samples minus one old).
+pub const OMRCTL_ESTIMATOR_HISTORY: usize = 64;
+/// Samples of past history `omrctl_estimator8` keeps.
+pub const OMRCTL_ESTIMATOR8_HISTORY: usize = 8;
 
 /// Storage for one estimator, provided by the caller. Opaque; initialise it with
 /// `omrctl_estimator_init` before any other use.
@@ -34,6 +45,56 @@ impl omrctl_estimator {
             _opaque: [0; OMRCTL_ESTIMATOR_WORDS],
         }
     }
+}
+
+/// Storage for one estimator with an 8-sample history (`omrctl_estimator8_*`), provided
+/// by the caller. Opaque; initialise it with `omrctl_estimator8_init` before any other
+/// use.
+#[repr(C)]
+pub struct omrctl_estimator8 {
+    _opaque: [u64; OMRCTL_ESTIMATOR8_WORDS],
+}
+
+#[cfg(test)]
+impl omrctl_estimator8 {
+    /// Zeroed (uninitialised) storage, for the tests.
+    pub(crate) fn zeroed() -> Self {
+        Self {
+            _opaque: [0; OMRCTL_ESTIMATOR8_WORDS],
+        }
+    }
+}
+
+/// An estimator's runtime state without its history of past samples, as plain data:
+/// keep it (e.g. in RAM that survives a reset) and hand it to `omrctl_estimator_restore`
+/// or `omrctl_estimator8_restore`. A restored estimator starts with an empty history, so
+/// a fix measured before the snapshot cannot be fused after it. Only meaningful for an
+/// estimator with the same parameters.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct omrctl_estimator_state {
+    /// The filter state (ν_x, ν_y, ω, b): body velocity and gyro bias (E1).
+    pub x: [f32; 4],
+    /// Its covariance, 4×4 row-major: `p[4 * i + j]` is P(i, j).
+    pub p: [f32; 16],
+    /// The pose ξ̂ (m, m, rad).
+    pub pose: [f32; 3],
+    /// Its covariance, 3×3 column-major: `p_pose[i + 3 * j]` is element (i, j).
+    pub p_pose: [f32; 9],
+    /// The signed low-passed normalised wheel innovations (E7).
+    pub score: [f32; 3],
+    /// The part of the fixes' corrections not yet passed to the output pose (E11).
+    pub offset: [f32; 3],
+    /// The slip flags of the last update.
+    pub slipping: [bool; 3],
+    /// Accepted updates since initialisation or reset.
+    pub steps: u64,
+    /// The encoder counters of the last accepted update.
+    pub counts_prev: [u32; 3],
+    /// Pose fixes refused by the gate in a row (E9').
+    pub rejections: u32,
+    /// The tick counter of the last accepted update.
+    pub ticks_prev: u32,
 }
 
 /// One sample of the robot's sensors.
@@ -61,19 +122,35 @@ pub struct omrctl_estimator_input {
 
 const INIT_OK: u32 = 0x4553_5430;
 
-/// What `omrctl_estimator` holds; `est` is initialised exactly when `magic == INIT_OK`.
+/// What `omrctl_estimator` (N = 64) and `omrctl_estimator8` (N = 8) hold; `est` is
+/// initialised exactly when `magic == INIT_OK`.
 #[repr(C)]
-pub(crate) struct EstSlot {
+pub(crate) struct EstSlot<const N: usize> {
     magic: u32,
     period: f32,
-    est: MaybeUninit<DefaultEstimator<f32>>,
+    est: MaybeUninit<Estimator<f32, N>>,
 }
 
+/// The storage of `omrctl_estimator`.
+pub(crate) type EstSlot64 = EstSlot<OMRCTL_ESTIMATOR_HISTORY>;
+/// The storage of `omrctl_estimator8`.
+pub(crate) type EstSlot8 = EstSlot<OMRCTL_ESTIMATOR8_HISTORY>;
+
 const _: () = assert!(
-    size_of::<EstSlot>() <= size_of::<omrctl_estimator>(),
+    size_of::<EstSlot64>() <= size_of::<omrctl_estimator>(),
     "raise OMRCTL_ESTIMATOR_WORDS"
 );
-const _: () = assert!(align_of::<EstSlot>() <= align_of::<omrctl_estimator>());
+const _: () = assert!(align_of::<EstSlot64>() <= align_of::<omrctl_estimator>());
+const _: () = assert!(
+    size_of::<EstSlot8>() <= size_of::<omrctl_estimator8>(),
+    "raise OMRCTL_ESTIMATOR8_WORDS"
+);
+const _: () = assert!(align_of::<EstSlot8>() <= align_of::<omrctl_estimator8>());
+// The 64-sample estimator is the core's default one.
+const _: () = assert!(
+    size_of::<Estimator<f32, OMRCTL_ESTIMATOR_HISTORY>>()
+        == size_of::<omrctl_core::DefaultEstimator<f32>>()
+);
 
 macro_rules! params_conv {
     ($($field:ident : $kind:ident = $doc:literal),* $(,)?) => {
@@ -146,7 +223,70 @@ fn status_of(e: EstimateError) -> omrctl_status {
     }
 }
 
-impl EstSlot {
+/// The state without its history, as the C struct.
+fn state_to_c<const N: usize>(s: &EstimatorState<f32, N>) -> omrctl_estimator_state {
+    let mut p = [0.0; 16];
+    for (i, row) in s.p.iter().enumerate() {
+        p[4 * i..4 * i + 4].copy_from_slice(row);
+    }
+    let mut p_pose = [0.0; 9];
+    p_pose.copy_from_slice(s.p_pose.as_slice());
+    omrctl_estimator_state {
+        x: s.x,
+        p,
+        pose: [s.pose[0], s.pose[1], s.pose[2]],
+        p_pose,
+        score: [s.score[0], s.score[1], s.score[2]],
+        offset: [s.offset[0], s.offset[1], s.offset[2]],
+        slipping: s.slipping,
+        steps: s.steps,
+        counts_prev: s.counts_prev,
+        rejections: s.rejections,
+        ticks_prev: s.ticks_prev,
+    }
+}
+
+/// `c` over `base` (whose history is emptied): the state a restore installs.
+fn state_from_c<const N: usize>(
+    c: &omrctl_estimator_state,
+    base: &EstimatorState<f32, N>,
+) -> EstimatorState<f32, N> {
+    let omrctl_estimator_state {
+        x,
+        p,
+        pose,
+        p_pose,
+        score,
+        offset,
+        slipping,
+        steps,
+        counts_prev,
+        rejections,
+        ticks_prev,
+    } = *c;
+    let mut s = *base;
+    s.x = x;
+    for (i, row) in s.p.iter_mut().enumerate() {
+        row.copy_from_slice(&p[4 * i..4 * i + 4]);
+    }
+    s.pose = Vector3::from(pose);
+    s.p_pose = nalgebra::Matrix3::from_column_slice(&p_pose);
+    s.score = Vector3::from(score);
+    s.offset = Vector3::from(offset);
+    s.slipping = slipping;
+    s.steps = steps;
+    s.counts_prev = counts_prev;
+    s.rejections = rejections;
+    s.ticks_prev = ticks_prev;
+    for h in &mut s.history {
+        *h = [0.0; 10];
+    }
+    s.head = 0;
+    s.len = 0;
+    s
+}
+
+impl<const N: usize> EstSlot<N> {
     pub(crate) fn init(
         &mut self,
         p: &omrctl_estimator_params,
@@ -158,7 +298,7 @@ impl EstSlot {
             return OMRCTL_ERR_PARAM;
         }
         let model = model_from_c(m).cast::<f32>();
-        match DefaultEstimator::new(params_from_c(p), model) {
+        match Estimator::<f32, N>::new(params_from_c(p), model) {
             Ok(e) => {
                 self.est.write(e);
                 self.period = period;
@@ -169,13 +309,56 @@ impl EstSlot {
         }
     }
 
-    fn est_mut(&mut self) -> Result<&mut DefaultEstimator<f32>, omrctl_status> {
+    fn est_mut(&mut self) -> Result<&mut Estimator<f32, N>, omrctl_status> {
         if self.magic != INIT_OK {
             return Err(OMRCTL_ERR_UNINITIALISED);
         }
         #[allow(unsafe_code)]
         // SAFETY: `magic == INIT_OK` only after `init` wrote `est` (set in no other place).
         Ok(unsafe { self.est.assume_init_mut() })
+    }
+
+    fn est(&self) -> Result<&Estimator<f32, N>, omrctl_status> {
+        if self.magic != INIT_OK {
+            return Err(OMRCTL_ERR_UNINITIALISED);
+        }
+        #[allow(unsafe_code)]
+        // SAFETY: as in `est_mut`.
+        Ok(unsafe { self.est.assume_init_ref() })
+    }
+
+    pub(crate) fn snapshot(&self) -> Result<omrctl_estimator_state, omrctl_status> {
+        Ok(state_to_c(self.est()?.state()))
+    }
+
+    /// Installs `c` with an empty history; `OMRCTL_ERR_STATE` (state unchanged) if the
+    /// core's checks refuse it (a non-finite value, a negative variance).
+    pub(crate) fn restore(&mut self, c: &omrctl_estimator_state) -> omrctl_status {
+        let e = match self.est_mut() {
+            Ok(e) => e,
+            Err(s) => return s,
+        };
+        let s = state_from_c(c, e.state());
+        match e.restore(s) {
+            Ok(()) => OMRCTL_OK,
+            Err(_) => OMRCTL_ERR_STATE,
+        }
+    }
+
+    /// The encoder counters' and the tick counter's reference become `counts` and
+    /// `ticks`; nothing else changes (the history is kept).
+    pub(crate) fn reanchor(&mut self, counts: [u32; 3], ticks: u32) -> omrctl_status {
+        let e = match self.est_mut() {
+            Ok(e) => e,
+            Err(s) => return s,
+        };
+        let mut s = *e.state();
+        s.counts_prev = counts;
+        s.ticks_prev = ticks;
+        match e.restore(s) {
+            Ok(()) => OMRCTL_OK,
+            Err(_) => OMRCTL_ERR_STATE,
+        }
     }
 
     pub(crate) fn update(

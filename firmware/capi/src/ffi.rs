@@ -472,10 +472,87 @@ pub extern "C" fn omrctl_abi_check(
 ///
 /// # Safety
 /// As for [`ref_mut`], with `e` pointing to a whole `omrctl_estimator`.
-unsafe fn est_slot<'a>(e: *mut omrctl_estimator) -> Option<&'a mut estimator::EstSlot> {
-    // SAFETY: `EstSlot` fits in `omrctl_estimator` with no stricter alignment (asserted in
-    // estimator.rs); every field but the `MaybeUninit` one is valid for any bits.
-    unsafe { ref_mut(e.cast::<estimator::EstSlot>()) }
+unsafe fn est_slot<'a>(e: *mut omrctl_estimator) -> Option<&'a mut estimator::EstSlot64> {
+    // SAFETY: `EstSlot64` fits in `omrctl_estimator` with no stricter alignment (asserted
+    // in estimator.rs); every field but the `MaybeUninit` one is valid for any bits.
+    unsafe { ref_mut(e.cast::<estimator::EstSlot64>()) }
+}
+
+/// As [`est_slot`], read-only.
+///
+/// # Safety
+/// As for [`ref_`], with `e` pointing to a whole `omrctl_estimator`.
+unsafe fn est_slot_ref<'a>(e: *const omrctl_estimator) -> Option<&'a estimator::EstSlot64> {
+    // SAFETY: as in `est_slot`.
+    unsafe { ref_(e.cast::<estimator::EstSlot64>()) }
+}
+
+/// The 8-sample estimator's storage as its `EstSlot8` (NULL/misaligned: `None`).
+///
+/// # Safety
+/// As for [`ref_mut`], with `e` pointing to a whole `omrctl_estimator8`.
+unsafe fn est8_slot<'a>(e: *mut omrctl_estimator8) -> Option<&'a mut estimator::EstSlot8> {
+    // SAFETY: `EstSlot8` fits in `omrctl_estimator8` with no stricter alignment (asserted
+    // in estimator.rs); every field but the `MaybeUninit` one is valid for any bits.
+    unsafe { ref_mut(e.cast::<estimator::EstSlot8>()) }
+}
+
+/// As [`est8_slot`], read-only.
+///
+/// # Safety
+/// As for [`ref_`], with `e` pointing to a whole `omrctl_estimator8`.
+unsafe fn est8_slot_ref<'a>(e: *const omrctl_estimator8) -> Option<&'a estimator::EstSlot8> {
+    // SAFETY: as in `est8_slot`.
+    unsafe { ref_(e.cast::<estimator::EstSlot8>()) }
+}
+
+/// `*output = update(*input)` of either estimator: the shared body of the update functions.
+///
+/// # Safety
+/// `input` and `output` as for [`read`] and [`write`].
+unsafe fn est_update<const N: usize>(
+    s: Option<&mut estimator::EstSlot<N>>,
+    input: *const omrctl_estimator_input,
+    output: *mut omrctl_estimator_output,
+) -> omrctl_status {
+    // SAFETY: the caller passes an input.
+    let (Some(s), Some(i)) = (s, unsafe { read(input) }) else {
+        return OMRCTL_ERR_NULL;
+    };
+    if output.is_null() || !output.is_aligned() {
+        return OMRCTL_ERR_NULL;
+    }
+    match s.update(&i) {
+        Ok(o) => {
+            // SAFETY: checked non-NULL and aligned above; writable by the contract.
+            unsafe { write(output, o) };
+            OMRCTL_OK
+        }
+        Err(status) => status,
+    }
+}
+
+/// `*state = snapshot()` of either estimator.
+///
+/// # Safety
+/// `state` as for [`write`].
+unsafe fn est_snapshot<const N: usize>(
+    s: Option<&estimator::EstSlot<N>>,
+    state: *mut omrctl_estimator_state,
+) -> omrctl_status {
+    let Some(s) = s else {
+        return OMRCTL_ERR_NULL;
+    };
+    let snap = match s.snapshot() {
+        Ok(v) => v,
+        Err(e) => return e,
+    };
+    // SAFETY: the caller passes a state to fill.
+    if unsafe { write(state, snap) } {
+        OMRCTL_OK
+    } else {
+        OMRCTL_ERR_NULL
+    }
 }
 
 /// Fills `*params` with the estimator's defaults (docs/estimator.md §5). Returns
@@ -523,20 +600,7 @@ pub unsafe extern "C" fn omrctl_estimator_update(
     output: *mut omrctl_estimator_output,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage, an input and an output.
-    let (Some(s), Some(i)) = (unsafe { est_slot(est) }, unsafe { read(input) }) else {
-        return OMRCTL_ERR_NULL;
-    };
-    if output.is_null() || !output.is_aligned() {
-        return OMRCTL_ERR_NULL;
-    }
-    match s.update(&i) {
-        Ok(o) => {
-            // SAFETY: checked non-NULL and aligned above; writable by the contract.
-            unsafe { write(output, o) };
-            OMRCTL_OK
-        }
-        Err(status) => status,
-    }
+    unsafe { est_update(est_slot(est), input, output) }
 }
 
 /// Back to the initial state (the next update is a first one). `OMRCTL_OK`,
@@ -547,5 +611,174 @@ pub unsafe extern "C" fn omrctl_estimator_reset(est: *mut omrctl_estimator) -> o
     match unsafe { est_slot(est) } {
         Some(s) => s.reset(),
         None => OMRCTL_ERR_NULL,
+    }
+}
+
+/// Writes the estimator's runtime state without its history to `*state` (see
+/// `omrctl_estimator_state`). `OMRCTL_OK`, `OMRCTL_ERR_NULL` or `OMRCTL_ERR_UNINITIALISED`.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator_snapshot(
+    est: *const omrctl_estimator,
+    state: *mut omrctl_estimator_state,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage (only read) and a state to fill.
+    unsafe { est_snapshot(est_slot_ref(est), state) }
+}
+
+/// Replaces the estimator's runtime state by `*state` (from an estimator with the same
+/// parameters, e.g. before a reset) with an empty history: the next update continues
+/// from it. Returns `OMRCTL_OK`, `OMRCTL_ERR_NULL`, `OMRCTL_ERR_UNINITIALISED` or
+/// `OMRCTL_ERR_STATE` (the core's checks refused it: a non-finite value, a negative
+/// variance; the state is then unchanged).
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator_restore(
+    est: *mut omrctl_estimator,
+    state: *const omrctl_estimator_state,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage and a state (copied).
+    match unsafe { (est_slot(est), read(state)) } {
+        (Some(s), Some(st)) => s.restore(&st),
+        _ => OMRCTL_ERR_NULL,
+    }
+}
+
+/// Makes `input->counts` and `input->ticks` the encoders' and the tick counter's
+/// reference, changing nothing else (no update: after a stall or a reboot, the next
+/// update's interval and encoder increments are measured from this sample). Returns
+/// `OMRCTL_OK`, `OMRCTL_ERR_NULL`, `OMRCTL_ERR_UNINITIALISED` or `OMRCTL_ERR_STATE`.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator_reanchor(
+    est: *mut omrctl_estimator,
+    input: *const omrctl_estimator_input,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage and an input (copied).
+    match unsafe { (est_slot(est), read(input)) } {
+        (Some(s), Some(i)) => s.reanchor(i.counts, i.ticks),
+        _ => OMRCTL_ERR_NULL,
+    }
+}
+
+/// `omrctl_estimator_init` for the 8-sample estimator.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator8_init(
+    est: *mut omrctl_estimator8,
+    params: *const omrctl_estimator_params,
+    model: *const omrctl_model,
+    tick_period_s: f32,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage, a params struct and a model.
+    let (Some(s), Some(p), Some(m)) = (unsafe { est8_slot(est) }, unsafe { read(params) }, unsafe {
+        read(model)
+    }) else {
+        return OMRCTL_ERR_NULL;
+    };
+    s.init(&p, &m, tick_period_s)
+}
+
+/// `omrctl_estimator_update` for the 8-sample estimator (a fix older than 7 samples is
+/// refused: `fix_rejected`).
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator8_update(
+    est: *mut omrctl_estimator8,
+    input: *const omrctl_estimator_input,
+    output: *mut omrctl_estimator_output,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage, an input and an output.
+    unsafe { est_update(est8_slot(est), input, output) }
+}
+
+/// `omrctl_estimator_reset` for the 8-sample estimator.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator8_reset(est: *mut omrctl_estimator8) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage.
+    match unsafe { est8_slot(est) } {
+        Some(s) => s.reset(),
+        None => OMRCTL_ERR_NULL,
+    }
+}
+
+/// `omrctl_estimator_snapshot` for the 8-sample estimator.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator8_snapshot(
+    est: *const omrctl_estimator8,
+    state: *mut omrctl_estimator_state,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage (only read) and a state to fill.
+    unsafe { est_snapshot(est8_slot_ref(est), state) }
+}
+
+/// `omrctl_estimator_restore` for the 8-sample estimator.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator8_restore(
+    est: *mut omrctl_estimator8,
+    state: *const omrctl_estimator_state,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage and a state (copied).
+    match unsafe { (est8_slot(est), read(state)) } {
+        (Some(s), Some(st)) => s.restore(&st),
+        _ => OMRCTL_ERR_NULL,
+    }
+}
+
+/// `omrctl_estimator_reanchor` for the 8-sample estimator.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_estimator8_reanchor(
+    est: *mut omrctl_estimator8,
+    input: *const omrctl_estimator_input,
+) -> omrctl_status {
+    // SAFETY: the caller passes estimator storage and an input (copied).
+    match unsafe { (est8_slot(est), read(input)) } {
+        (Some(s), Some(i)) => s.reanchor(i.counts, i.ticks),
+        _ => OMRCTL_ERR_NULL,
+    }
+}
+
+/// `*s, *c = sin x, cos x` in float with the core's `sin_cos_f32` (what the Rust firmware
+/// computes its on-board references with, so C and Rust agree on every bit). Returns
+/// `OMRCTL_OK` or `OMRCTL_ERR_NULL`.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_sin_cos_f32(x: f32, s: *mut f32, c: *mut f32) -> omrctl_status {
+    if s.is_null() || !s.is_aligned() || c.is_null() || !c.is_aligned() {
+        return OMRCTL_ERR_NULL;
+    }
+    let (sv, cv) = omrctl_core::sin_cos_f32(x);
+    // SAFETY: both checked non-NULL and aligned above; writable by the contract.
+    unsafe {
+        write(s, sv);
+        write(c, cv);
+    }
+    OMRCTL_OK
+}
+
+/// Fills `*params` from `n_words` words in the trace format's parameter order
+/// (`OMRCTL_PARAM_WORDS` of them: every field of the table, floats as their bits, written
+/// on the host, e.g. by a build step, so that a firmware embeds the very bits the host
+/// computed without the code that computes them), with `tick_period_s`. Returns
+/// `OMRCTL_OK`, `OMRCTL_ERR_NULL`, or `OMRCTL_ERR_PARAM` (`n_words` is not
+/// `OMRCTL_PARAM_WORDS`, or a word is no value of its field; `*params` is then not
+/// written). The values are validated by `omrctl_init_params`.
+#[no_mangle]
+pub unsafe extern "C" fn omrctl_params_from_words(
+    words: *const u32,
+    n_words: usize,
+    tick_period_s: f32,
+    params: *mut omrctl_params,
+) -> omrctl_status {
+    if words.is_null() || !words.is_aligned() || params.is_null() || !params.is_aligned() {
+        return OMRCTL_ERR_NULL;
+    }
+    if n_words != OMRCTL_PARAM_WORDS {
+        return OMRCTL_ERR_PARAM;
+    }
+    // SAFETY: non-NULL and aligned (checked above); the caller passes `n_words` readable
+    // words, which is the length of the array read.
+    let w = unsafe { words.cast::<[u32; OMRCTL_PARAM_WORDS]>().read() };
+    match params_of_words(&w, tick_period_s) {
+        Some(p) => {
+            // SAFETY: checked non-NULL and aligned above; writable by the contract.
+            unsafe { write(params, p) };
+            OMRCTL_OK
+        }
+        None => OMRCTL_ERR_PARAM,
     }
 }

@@ -264,6 +264,17 @@ macro_rules! c_params {
 }
 omrctl_core::for_each_param!(c_params);
 
+/// Words of the parameters in the trace format (`omrctl_params_from_words`).
+pub const OMRCTL_PARAM_WORDS: usize = 265;
+const _: () = assert!(OMRCTL_PARAM_WORDS == omrctl_fw_ctl::codec::PARAM_WORDS);
+
+/// The parameters of trace-format words, in C form.
+fn params_of_words(w: &[u32; OMRCTL_PARAM_WORDS], tick_period_s: f32) -> Option<omrctl_params> {
+    omrctl_fw_ctl::codec::params_from_words(w)
+        .ok()
+        .map(|p| params_to_c(&p, tick_period_s))
+}
+
 /// `tick_period_s` in `(0, dt_max]`: a longer tick would make every interval too long.
 fn check_tick_period(period: f32, dt_max: f32) -> Result<(), Bad> {
     if !(period.is_finite() && period > 0.0) {

@@ -1,4 +1,4 @@
-//! `omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults]`:
+//! `omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults] [--impl I]`:
 //! a closed-loop firmware-in-the-loop session on the host, written as a wire log (the
 //! format the host side records). The loop (this crate's, as the firmware runs it) drives
 //! the test bed's plant of eq (11) (Section 4's robot and h, f64, RK4) on the paper's
@@ -6,7 +6,8 @@
 //! encoder counters (2048 counts a revolution) from the integrated wheel angles, the yaw
 //! rate, a pose fix every K periods (0: none). `--faults` injects 1 % dropped SENSOR
 //! frames, a corrupted byte every 97 periods, a 200-period stall at 40 % of the run and a
-//! reset at 70 %. Prints the verdict on the plant's true error: `max |e_i|/ρ_i`.
+//! reset at 70 %. `--impl 1` records the HELLO frames a C build writes (impl 1; the
+//! default 0 is the Rust one's), for the C loop's measurement. Prints the verdict on the plant's true error: `max |e_i|/ρ_i`.
 //!
 //! The firmware's measurement build replays such a log on the Cortex-M4F and compares
 //! its bytes with the log's (scripts/fil-check).
@@ -38,9 +39,9 @@ fn framed(p: &[u8]) -> Vec<u8> {
 fn run() -> Result<String, String> {
     let mut a = std::env::args().skip(1);
     let out = a.next().ok_or(
-        "usage: omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults]",
+        "usage: omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults] [--impl I]",
     )?;
-    let (mut periods, mut case, mut fix_every, mut faults) = (2000u32, 1u8, 20u32, false);
+    let (mut periods, mut case, mut fix_every, mut faults, mut imp) = (2000u32, 1u8, 20u32, false, 0u8);
     while let Some(k) = a.next() {
         let mut num = |name: &str| -> Result<u32, String> {
             a.next()
@@ -52,13 +53,14 @@ fn run() -> Result<String, String> {
             "--case" => case = num("--case")? as u8,
             "--fix-every" => fix_every = num("--fix-every")?,
             "--faults" => faults = true,
+            "--impl" => imp = num("--impl")? as u8,
             _ => return Err(format!("unknown argument {k:?}")),
         }
     }
     let pc = case_of(case).ok_or("--case must be 1 or 2")?;
     let cfg = Config {
         watchdog: true,
-        imp: 0,
+        imp,
         case,
     };
     let plant = Plant::default();
