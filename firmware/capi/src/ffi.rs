@@ -667,9 +667,11 @@ pub unsafe extern "C" fn omrctl_estimator8_init(
     tick_period_s: f32,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage, a params struct and a model.
-    let (Some(s), Some(p), Some(m)) = (unsafe { est8_slot(est) }, unsafe { read(params) }, unsafe {
-        read(model)
-    }) else {
+    let (Some(s), Some(p), Some(m)) =
+        (unsafe { est8_slot(est) }, unsafe { read(params) }, unsafe {
+            read(model)
+        })
+    else {
         return OMRCTL_ERR_NULL;
     };
     s.init(&p, &m, tick_period_s)

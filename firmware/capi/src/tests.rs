@@ -1053,3 +1053,269 @@ fn omrctl_estimator_output_zero() -> omrctl_estimator_output {
         dt: 0.0,
     }
 }
+
+/// One input of the snapshot tests: sample `k` (a fix every 20th, aged 0).
+fn est_input(k: u32) -> omrctl_estimator_input {
+    omrctl_estimator_input {
+        ticks: 1000 + k,
+        counts: [k * 2, 0u32.wrapping_sub(k), k / 3],
+        gyro_z: 0.01,
+        u: [1.0, -0.5, 0.25],
+        fix: [0.1, 0.0, 0.0],
+        fix_age: 0.0,
+        has_u: true,
+        has_fix: k % 20 == 0,
+    }
+}
+
+fn core_input(i: &omrctl_estimator_input) -> omrctl_core::EstimatorInput<f32> {
+    omrctl_core::EstimatorInput {
+        dt: 0.0,
+        counts: i.counts,
+        gyro_z: i.gyro_z,
+        u: i.has_u.then(|| nalgebra::Vector3::from(i.u)),
+        pose_fix: i.has_fix.then(|| omrctl_core::PoseFix {
+            xi: nalgebra::Vector3::from(i.fix),
+            age: i.fix_age,
+        }),
+    }
+}
+
+/// The 8-sample estimator is the core's `Estimator<f32, 8>`; its snapshot, restore (with
+/// an empty history) and re-anchor are the core's state copies; errors leave the state.
+#[test]
+fn the_8_sample_estimator_snapshots_restores_and_reanchors_as_the_core() {
+    use omrctl_core::{Estimator, EstimatorParams, RobotModel};
+    let p = omrctl_estimator_params_default_value();
+    let m = model_paper_value();
+    let mut storage = Box::new(omrctl_estimator8::zeroed());
+    let est: *mut omrctl_estimator8 = &mut *storage;
+    let mut core = Estimator::<f32, 8>::new(
+        EstimatorParams::default(),
+        RobotModel::<f64>::paper().cast(),
+    )
+    .unwrap();
+    let mut out = omrctl_estimator_output_zero();
+    let mut snap = omrctl_estimator_state::default();
+    // SAFETY: valid pointers to live objects (and NULLs, refused).
+    unsafe {
+        assert_eq!(
+            omrctl_estimator8_update(est, &est_input(0), &mut out),
+            OMRCTL_ERR_UNINITIALISED
+        );
+        assert_eq!(
+            omrctl_estimator8_snapshot(est, &mut snap),
+            OMRCTL_ERR_UNINITIALISED
+        );
+        assert_eq!(omrctl_estimator8_init(est, &p, &m, 1e-3), OMRCTL_OK);
+        let step = |k: u32, core: &mut Estimator<f32, 8>, out: &mut omrctl_estimator_output| {
+            let i = est_input(k);
+            assert_eq!(omrctl_estimator8_update(est, &i, out), OMRCTL_OK);
+            let o = core
+                .update_at_ticks(i.ticks, 1e-3, &core_input(&i))
+                .unwrap();
+            assert_eq!(out.xi, [o.xi[0], o.xi[1], o.xi[2]], "sample {k}");
+            assert_eq!(
+                out.xi_dot,
+                [o.xi_dot[0], o.xi_dot[1], o.xi_dot[2]],
+                "sample {k}"
+            );
+            assert_eq!(out.fix_accepted, o.fix_accepted, "sample {k}");
+        };
+        for k in 0..150 {
+            step(k, &mut core, &mut out);
+        }
+        assert_eq!(omrctl_estimator8_snapshot(est, &mut snap), OMRCTL_OK);
+        let s = core.state();
+        assert_eq!(snap.x, s.x);
+        assert_eq!(snap.p[4..8], s.p[1], "row-major");
+        assert_eq!(snap.p_pose[..], *s.p_pose.as_slice());
+        assert_eq!(
+            (snap.steps, snap.counts_prev, snap.ticks_prev),
+            (150, s.counts_prev, 1149)
+        );
+        // Run on, then restore the snapshot: both continue as the core does from the
+        // same state with an empty history.
+        let mut kept = *s;
+        for k in 150..170 {
+            step(k, &mut core, &mut out);
+        }
+        assert_eq!(omrctl_estimator8_restore(est, &snap), OMRCTL_OK);
+        for h in &mut kept.history {
+            *h = [0.0; 10];
+        }
+        kept.head = 0;
+        kept.len = 0;
+        core.restore(kept).unwrap();
+        for k in 150..200 {
+            step(k, &mut core, &mut out);
+        }
+        // A snapshot with a NaN or a negative variance is refused, the state kept.
+        let mut bad = snap;
+        bad.pose[1] = f32::NAN;
+        assert_eq!(omrctl_estimator8_restore(est, &bad), OMRCTL_ERR_STATE);
+        bad = snap;
+        bad.p[0] = -1.0;
+        assert_eq!(omrctl_estimator8_restore(est, &bad), OMRCTL_ERR_STATE);
+        step(200, &mut core, &mut out);
+        // Re-anchor after a stall: the encoders and the clock restart from this sample,
+        // so a jump that would be refused (a wheel above omega_max) is not one.
+        let mut far = est_input(201);
+        far.counts = [900_000, 3, 4];
+        assert_eq!(
+            omrctl_estimator8_update(est, &far, &mut out),
+            OMRCTL_ERR_PARAM
+        );
+        assert_eq!(omrctl_estimator8_reanchor(est, &far), OMRCTL_OK);
+        let mut cs = *core.state();
+        cs.counts_prev = far.counts;
+        cs.ticks_prev = far.ticks;
+        core.restore(cs).unwrap();
+        assert_eq!(omrctl_estimator8_snapshot(est, &mut snap), OMRCTL_OK);
+        assert_eq!((snap.counts_prev, snap.ticks_prev), (far.counts, far.ticks));
+        let mut next = far;
+        next.ticks += 1;
+        assert_eq!(omrctl_estimator8_update(est, &next, &mut out), OMRCTL_OK);
+        let o = core
+            .update_at_ticks(next.ticks, 1e-3, &core_input(&next))
+            .unwrap();
+        assert_eq!(out.xi, [o.xi[0], o.xi[1], o.xi[2]]);
+        // NULLs.
+        assert_eq!(omrctl_estimator8_reanchor(est, null()), OMRCTL_ERR_NULL);
+        assert_eq!(
+            omrctl_estimator8_restore(null_mut(), &snap),
+            OMRCTL_ERR_NULL
+        );
+        assert_eq!(omrctl_estimator8_snapshot(est, null_mut()), OMRCTL_ERR_NULL);
+        assert_eq!(omrctl_estimator8_reset(null_mut()), OMRCTL_ERR_NULL);
+        // Reset: the next update is a first one again.
+        assert_eq!(omrctl_estimator8_reset(est), OMRCTL_OK);
+        assert_eq!(omrctl_estimator8_snapshot(est, &mut snap), OMRCTL_OK);
+        assert_eq!(snap.steps, 0);
+    }
+}
+
+/// The 64-sample estimator has the same snapshot, restore and re-anchor.
+#[test]
+fn the_64_sample_estimator_snapshots_restores_and_reanchors() {
+    let p = omrctl_estimator_params_default_value();
+    let m = model_paper_value();
+    let mut a = Box::new(omrctl_estimator::zeroed());
+    let mut b = Box::new(omrctl_estimator::zeroed());
+    let (ea, eb): (*mut omrctl_estimator, *mut omrctl_estimator) = (&mut *a, &mut *b);
+    let (mut oa, mut ob) = (
+        omrctl_estimator_output_zero(),
+        omrctl_estimator_output_zero(),
+    );
+    let mut snap = omrctl_estimator_state::default();
+    // SAFETY: valid pointers to live objects.
+    unsafe {
+        assert_eq!(omrctl_estimator_init(ea, &p, &m, 1e-3), OMRCTL_OK);
+        assert_eq!(omrctl_estimator_init(eb, &p, &m, 1e-3), OMRCTL_OK);
+        for k in 0..120 {
+            assert_eq!(
+                omrctl_estimator_update(ea, &est_input(k), &mut oa),
+                OMRCTL_OK
+            );
+        }
+        assert_eq!(omrctl_estimator_snapshot(ea, &mut snap), OMRCTL_OK);
+        assert_eq!(omrctl_estimator_restore(eb, &snap), OMRCTL_OK);
+        // Fixes of age 0 need no history: the two continue bit for bit.
+        for k in 120..200 {
+            assert_eq!(
+                omrctl_estimator_update(ea, &est_input(k), &mut oa),
+                OMRCTL_OK
+            );
+            assert_eq!(
+                omrctl_estimator_update(eb, &est_input(k), &mut ob),
+                OMRCTL_OK
+            );
+            assert_eq!(oa, ob, "sample {k}");
+        }
+        let mut far = est_input(9000);
+        far.counts = [7, 900_000, 9];
+        assert_eq!(omrctl_estimator_reanchor(ea, &far), OMRCTL_OK);
+        assert_eq!(omrctl_estimator_snapshot(ea, &mut snap), OMRCTL_OK);
+        assert_eq!((snap.counts_prev, snap.ticks_prev), (far.counts, far.ticks));
+        assert_eq!(omrctl_estimator_reanchor(null_mut(), &far), OMRCTL_ERR_NULL);
+        snap.score[2] = f32::INFINITY;
+        assert_eq!(omrctl_estimator_restore(eb, &snap), OMRCTL_ERR_STATE);
+    }
+}
+
+/// The trace words of a parameter set give its C struct, every bit; wrong lengths and
+/// words that are no value of their field are refused.
+#[test]
+fn parameters_from_trace_words_are_the_parameters() {
+    for case in [PaperCase::Case1, PaperCase::Case2] {
+        let p = omrctl_fw_ctl::params(Preset::Recommended, case);
+        let words = omrctl_fw_ctl::codec::params_to_words(&p);
+        let mut c = core::mem::MaybeUninit::<omrctl_params>::uninit();
+        // SAFETY: valid pointers; `words` holds OMRCTL_PARAM_WORDS words.
+        let c = unsafe {
+            assert_eq!(
+                omrctl_params_from_words(words.as_ptr(), words.len(), 1e-3, c.as_mut_ptr()),
+                OMRCTL_OK
+            );
+            c.assume_init()
+        };
+        assert_eq!(c, params_to_c(&p, 1e-3));
+        let mut out = c;
+        // SAFETY: as above (a shorter length is refused before any read).
+        unsafe {
+            assert_eq!(
+                omrctl_params_from_words(words.as_ptr(), words.len() - 1, 1e-3, &mut out),
+                OMRCTL_ERR_PARAM
+            );
+            assert_eq!(
+                omrctl_params_from_words(null(), words.len(), 1e-3, &mut out),
+                OMRCTL_ERR_NULL
+            );
+            assert_eq!(
+                omrctl_params_from_words(words.as_ptr(), words.len(), 1e-3, null_mut()),
+                OMRCTL_ERR_NULL
+            );
+        }
+        // A flag word that is neither 0 nor 1: find one by flipping each word to 2.
+        let mut scratch = c;
+        let refused: Vec<usize> = (0..words.len())
+            .filter(|&i| {
+                let mut w = words;
+                w[i] = 2;
+                // SAFETY: valid pointers.
+                unsafe {
+                    omrctl_params_from_words(w.as_ptr(), w.len(), 1e-3, &mut scratch)
+                        == OMRCTL_ERR_PARAM
+                }
+            })
+            .collect();
+        assert!(!refused.is_empty(), "some word is a flag or a code");
+        let mut w = words;
+        w[refused[0]] = 2;
+        // SAFETY: valid pointers.
+        unsafe { omrctl_params_from_words(w.as_ptr(), w.len(), 1e-3, &mut out) };
+        assert_eq!(out, c, "a refused set leaves the struct");
+    }
+}
+
+/// `omrctl_sin_cos_f32` is the core's, bit for bit, over the on-board circle's range.
+#[test]
+fn sin_cos_is_the_cores() {
+    let (mut s, mut c) = (0.0f32, 0.0f32);
+    for k in (0..20_000u32).step_by(37).chain([u32::MAX]) {
+        let x = 0.4 * (k as f32 / 1000.0);
+        // SAFETY: valid pointers.
+        assert_eq!(unsafe { omrctl_sin_cos_f32(x, &mut s, &mut c) }, OMRCTL_OK);
+        let (ws, wc) = omrctl_core::sin_cos_f32(x);
+        assert_eq!(
+            (s.to_bits(), c.to_bits()),
+            (ws.to_bits(), wc.to_bits()),
+            "x = {x}"
+        );
+    }
+    // SAFETY: NULLs are refused.
+    unsafe {
+        assert_eq!(omrctl_sin_cos_f32(1.0, null_mut(), &mut c), OMRCTL_ERR_NULL);
+        assert_eq!(omrctl_sin_cos_f32(1.0, &mut s, null_mut()), OMRCTL_ERR_NULL);
+    }
+}

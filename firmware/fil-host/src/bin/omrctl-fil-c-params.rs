@@ -34,7 +34,9 @@ fn header() -> String {
     );
     let w = [words(PaperCase::Case1), words(PaperCase::Case2)];
     let _ = writeln!(h, "#define FIL_PARAM_WORDS {}u\n", w[0].len());
-    h.push_str("/* The controller's parameters of paper case 1 and 2, for omrctl_params_from_words. */\n");
+    h.push_str(
+        "/* The controller's parameters of paper case 1 and 2, for omrctl_params_from_words. */\n",
+    );
     h.push_str("static const uint32_t fil_param_words[2][FIL_PARAM_WORDS] = {\n");
     for case in &w {
         h.push_str("    {");
@@ -49,7 +51,9 @@ fn header() -> String {
     h.push_str("};\n\n");
     let r = omrctl_fil::robot::<f64>();
     let v = |a: [f64; 3]| format!("{{{}, {}, {}}}", lit(a[0]), lit(a[1]), lit(a[2]));
-    h.push_str("/* The robot, for the estimator (as omrctl_fil::robot::<f32>(), cast from double). */\n");
+    h.push_str(
+        "/* The robot, for the estimator (as omrctl_fil::robot::<f32>(), cast from double). */\n",
+    );
     let _ = writeln!(
         h,
         "static const omrctl_model fil_robot = {{\n    {}, {}, {}, {},\n    {},\n    {},\n    {},\n    {},\n}};\n",

@@ -41,7 +41,8 @@ fn run() -> Result<String, String> {
     let out = a.next().ok_or(
         "usage: omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults] [--impl I]",
     )?;
-    let (mut periods, mut case, mut fix_every, mut faults, mut imp) = (2000u32, 1u8, 20u32, false, 0u8);
+    let (mut periods, mut case, mut fix_every, mut faults, mut imp) =
+        (2000u32, 1u8, 20u32, false, 0u8);
     while let Some(k) = a.next() {
         let mut num = |name: &str| -> Result<u32, String> {
             a.next()
