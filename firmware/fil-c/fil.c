@@ -6,7 +6,7 @@
  */
 #include "fil.h"
 
-#include "fil_params.h" /* generated: fil_param_words, fil_robot */
+#include "fil_params.h" /* generated: fil_params_case1, _case2, fil_est_params, fil_robot */
 
 #define SNAP_MAGIC 0x4F4D5253u /* "OMRS" */
 
@@ -278,8 +278,15 @@ static void forget(fil_retained *kept) {
   }
 }
 
+/* The controller and the estimator in their initial states. */
+static omrctl_status init(fil_loop *lp, const omrctl_params *p) {
+  omrctl_status st = omrctl_init_params(&lp->ctrl, p);
+  if (st == OMRCTL_OK) st = omrctl_estimator8_init(&lp->est, &fil_est_params, &fil_robot, FIL_PERIOD_S);
+  return st;
+}
+
 /* Warm start from the newest valid slot, if it restores; else both are reset. */
-static void load(fil_loop *lp, const fil_retained *kept) {
+static void load(fil_loop *lp, const fil_retained *kept, const omrctl_params *params) {
   bool v0 = slot_valid(&kept->slots[0]), v1 = slot_valid(&kept->slots[1]);
   if (!v0 && !v1) return;
   int newest = v0 && v1 ? ((int32_t)(kept->slots[1].words[1] - kept->slots[0].words[1]) > 0) : v1;
@@ -294,8 +301,8 @@ static void load(fil_loop *lp, const fil_retained *kept) {
     lp->wd_trips = n.wd_trips;
     lp->warm = lp->anchor = true;
   } else {
-    omrctl_reset(&lp->ctrl);
-    omrctl_estimator8_reset(&lp->est);
+    /* Cold after all: the initial states (as a reset gives them). */
+    init(lp, params);
   }
 }
 
@@ -303,16 +310,18 @@ static void load(fil_loop *lp, const fil_retained *kept) {
 
 omrctl_status fil_boot(fil_loop *lp, uint8_t paper_case, bool watchdog, const fil_retained *kept, uint8_t *out,
                        size_t *out_len) {
-  uint8_t c = paper_case == 2 ? 2 : 1;
-  omrctl_params p;
-  omrctl_estimator_params ep;
+#ifdef FIL_CASE
+  /* A build for one case embeds that case's parameters only. */
+  if (paper_case != FIL_CASE) return OMRCTL_ERR_CASE;
+  const uint8_t c = FIL_CASE;
+#else
+  const uint8_t c = paper_case == 2 ? 2 : 1;
+#endif
   crc_init();
-  omrctl_status st = omrctl_params_from_words(fil_param_words[c - 1], FIL_PARAM_WORDS, FIL_PERIOD_S, &p);
-  if (st == OMRCTL_OK) st = omrctl_init_params(&lp->ctrl, &p);
-  if (st == OMRCTL_OK) st = omrctl_estimator_params_default(&ep);
-  if (st == OMRCTL_OK) st = omrctl_estimator8_init(&lp->est, &ep, &fil_robot, FIL_PERIOD_S);
+  const omrctl_params *p = c == 2 ? &fil_params_case2 : &fil_params_case1;
+  omrctl_status st = init(lp, p);
   if (st != OMRCTL_OK) return st;
-  lp->u_max = p.u_max;
+  lp->u_max = p->u_max;
   lp->period = lp->since_valid = 0;
   lp->frame_errors = lp->wd_trips = lp->last_seq = lp->tx_seq = 0;
   for (int i = 0; i < 3; i++) lp->duty[i] = lp->held[i] = 0;
@@ -321,7 +330,7 @@ omrctl_status fil_boot(fil_loop *lp, uint8_t paper_case, bool watchdog, const fi
   lp->paper_case = c;
   lp->rx_len = 0;
   lp->rx_over = false;
-  load(lp, kept);
+  load(lp, kept, p);
   uint8_t h[FIL_MAX_PAYLOAD];
   h[0] = FIL_HELLO;
   put16(h + 1, lp->tx_seq++);

@@ -38,7 +38,7 @@ static fil_loop lp;
 static fil_retained kept;
 
 static inline uint32_t systick(void) { return *SYST_CVR; }
-static inline uint64_t ticks(uint32_t a, uint32_t b) { return (a - b) & 0x00FFFFFFu; }
+static inline uint32_t ticks(uint32_t a, uint32_t b) { return (a - b) & 0x00FFFFFFu; }
 
 /* Marks a region boundary in QEMU's exec log. */
 __attribute__((noinline)) void omrctl_fw_mark(void) { __asm__ volatile(""); }
@@ -68,27 +68,27 @@ static uint32_t le32(const uint8_t *p) {
   return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
-static uint64_t limit_from_cmdline(void) {
+static uint32_t limit_from_cmdline(void) {
   char buf[128];
   struct {
     char *p;
     uint32_t n;
   } blk = {buf, sizeof buf - 1};
-  if (semihosting_call(0x15, &blk) != 0) return UINT64_MAX;
+  if (semihosting_call(0x15, &blk) != 0) return UINT32_MAX;
   buf[blk.n < sizeof buf ? blk.n : sizeof buf - 1] = 0;
   for (char *s = buf; *s; s++) {
     const char *key = "periods=";
     int i = 0;
     while (key[i] && s[i] == key[i]) i++;
     if (key[i]) continue;
-    uint64_t v = 0;
-    for (s += i; *s >= '0' && *s <= '9'; s++) v = v * 10 + (uint64_t)(*s - '0');
+    uint32_t v = 0;
+    for (s += i; *s >= '0' && *s <= '9'; s++) v = v * 10 + (uint32_t)(*s - '0');
     return v;
   }
-  return UINT64_MAX;
+  return UINT32_MAX;
 }
 
-static char *put_u64(char *o, const char *key, uint64_t v) {
+static char *put_u32(char *o, const char *key, uint32_t v) {
   while (*key) *o++ = *key++;
   char d[24];
   int n = 0;
@@ -104,7 +104,7 @@ static int same(const uint8_t *a, const uint8_t *b, size_t n) {
 }
 
 int main(void) {
-  uint64_t limit = limit_from_cmdline();
+  uint32_t limit = limit_from_cmdline();
   *SYST_RVR = 0x00FFFFFFu;
   *SYST_CVR = 0;
   *SYST_CSR = 0x5u;
@@ -123,8 +123,9 @@ int main(void) {
     semihosting_write0("omrctl-fil-c-measure: the embedded parameters do not initialise\n");
     return 3;
   }
-  uint64_t periods = 0, mismatches = 0, first_bad = 0, resets = 0;
-  uint64_t run_t = 0, empty_t = 0, max_t = 0, max_stack = 0;
+  /* 32 bits: 5 000 periods of 30 000 instructions are 0.9e9 ticks. */
+  uint32_t periods = 0, mismatches = 0, first_bad = 0, resets = 0;
+  uint32_t run_t = 0, empty_t = 0, max_t = 0, max_stack = 0;
   while (end - s >= 5) {
     uint8_t type = s[0];
     size_t len = le32(s + 1);
@@ -147,7 +148,7 @@ int main(void) {
       omrctl_fw_mark();
       uintptr_t p = bottom;
       while (p < top && *(volatile uint32_t *)p == PAINT) p += 4;
-      uint64_t e = ticks(t0, t1), r = ticks(t2, t3), stack = top - p;
+      uint32_t e = ticks(t0, t1), r = ticks(t2, t3), stack = top - p;
       empty_t += e;
       run_t += r;
       if (r - (e < r ? e : r) > max_t) max_t = r - (e < r ? e : r);
@@ -168,14 +169,14 @@ int main(void) {
     }
   }
   char line[320], *o = line;
-  o = put_u64(o, "fil-c-measure: periods=", periods);
-  o = put_u64(o, " resets=", resets);
-  o = put_u64(o, " mismatches=", mismatches);
-  o = put_u64(o, " first_mismatch=", first_bad);
-  o = put_u64(o, " run_ticks=", run_t);
-  o = put_u64(o, " empty_ticks=", empty_t);
-  o = put_u64(o, " max_period_ticks=", max_t);
-  o = put_u64(o, " stack_bytes=", max_stack);
+  o = put_u32(o, "fil-c-measure: periods=", periods);
+  o = put_u32(o, " resets=", resets);
+  o = put_u32(o, " mismatches=", mismatches);
+  o = put_u32(o, " first_mismatch=", first_bad);
+  o = put_u32(o, " run_ticks=", run_t);
+  o = put_u32(o, " empty_ticks=", empty_t);
+  o = put_u32(o, " max_period_ticks=", max_t);
+  o = put_u32(o, " stack_bytes=", max_stack);
   *o++ = '\n';
   *o = 0;
   semihosting_write0(line);
