@@ -183,46 +183,15 @@ static uint32_t slot_crc(const uint32_t *w) {
   return ~c;
 }
 
-static uint32_t *put_f(uint32_t *w, const float *x, size_t n) {
-  for (size_t i = 0; i < n; i++) *w++ = bits_of(x[i]);
-  return w;
-}
-
-static const uint32_t *get_f(const uint32_t *w, float *x, size_t n) {
-  for (size_t i = 0; i < n; i++) x[i] = f32_of(*w++);
-  return w;
-}
-
 /* The snapshot's layout (docs/firmware.md, "Warm start"): magic, period, the
- * controller's state, the estimator's without its history, the counters, zeros. */
-static void snap_put(uint32_t *w, const omrctl_state *c, const omrctl_estimator_state *e, const fil_loop *lp) {
-  uint32_t *o = w;
-  *o++ = SNAP_MAGIC;
-  *o++ = lp->period;
-  o = put_f(o, c->theta_a_hat, OMRCTL_THETA_A_LEN);
-  o = put_f(o, c->theta_b_hat, OMRCTL_THETA_B_LEN);
-  o = put_f(o, c->s_hat, 3);
-  o = put_f(o, c->u_prev, 3);
-  o = put_f(o, c->q_u_a_prev, 3);
-  o = put_f(o, &c->elapsed, 1);
-  *o++ = (uint32_t)c->steps;
-  *o++ = (uint32_t)(c->steps >> 32);
-  o = put_f(o, e->x, 4);
-  o = put_f(o, e->p, 16);
-  o = put_f(o, e->pose, 3);
-  o = put_f(o, e->p_pose, 9);
-  o = put_f(o, e->score, 3);
-  o = put_f(o, e->offset, 3);
-  for (int i = 0; i < 3; i++) *o++ = e->slipping[i] ? 1u : 0u;
-  *o++ = (uint32_t)e->steps;
-  *o++ = (uint32_t)(e->steps >> 32);
-  for (int i = 0; i < 3; i++) *o++ = e->counts_prev[i];
-  *o++ = e->rejections;
-  *o++ = e->ticks_prev;
-  *o++ = lp->frame_errors;
-  *o++ = lp->wd_trips;
-  while (o < w + FIL_SNAP_WORDS) *o++ = 0;
-}
+ * controller's state, the estimator's without its history, the counters, zeros.
+ * Both C structs begin with their floats back to back, in the snapshot's order,
+ * and the estimator's ends with its counters and ticks (checked below), so each
+ * run is one copy (a float's bits are its word). */
+#define CTRL_FLOATS (OMRCTL_THETA_A_LEN + OMRCTL_THETA_B_LEN + 3 + 3 + 3 + 1)
+#define EST_FLOATS (4 + 16 + 3 + 9 + 3 + 3)
+#define EST_TAIL 5 /* counts_prev[3], rejections, ticks_prev */
+#define LAYOUT(ok) ((void)sizeof(char[(ok) ? 1 : -1]))
 
 /* The loop's counters kept beside the states. */
 typedef struct {
@@ -230,31 +199,43 @@ typedef struct {
   uint16_t frame_errors, wd_trips;
 } counters;
 
-static void snap_get(const uint32_t *w, omrctl_state *c, omrctl_estimator_state *e, counters *lp) {
-  w++; /* magic */
-  lp->period = *w++;
-  w = get_f(w, c->theta_a_hat, OMRCTL_THETA_A_LEN);
-  w = get_f(w, c->theta_b_hat, OMRCTL_THETA_B_LEN);
-  w = get_f(w, c->s_hat, 3);
-  w = get_f(w, c->u_prev, 3);
-  w = get_f(w, c->q_u_a_prev, 3);
-  w = get_f(w, &c->elapsed, 1);
+static void snap_put(uint32_t *w, const omrctl_state *c, const omrctl_estimator_state *e, const counters *n) {
+  LAYOUT(offsetof(omrctl_state, elapsed) == (CTRL_FLOATS - 1) * 4);
+  LAYOUT(offsetof(omrctl_estimator_state, offset) == (EST_FLOATS - 3) * 4);
+  LAYOUT(offsetof(omrctl_estimator_state, ticks_prev) == offsetof(omrctl_estimator_state, counts_prev) + 16);
+  w[0] = SNAP_MAGIC;
+  w[1] = n->period;
+  __builtin_memcpy(w + 2, c, CTRL_FLOATS * 4);
+  uint32_t *o = w + 2 + CTRL_FLOATS;
+  *o++ = (uint32_t)c->steps;
+  *o++ = (uint32_t)(c->steps >> 32);
+  __builtin_memcpy(o, e, EST_FLOATS * 4);
+  o += EST_FLOATS;
+  for (int i = 0; i < 3; i++) *o++ = e->slipping[i] ? 1u : 0u;
+  *o++ = (uint32_t)e->steps;
+  *o++ = (uint32_t)(e->steps >> 32);
+  __builtin_memcpy(o, e->counts_prev, EST_TAIL * 4);
+  o += EST_TAIL;
+  *o++ = n->frame_errors;
+  *o++ = n->wd_trips;
+  while (o < w + FIL_SNAP_WORDS) *o++ = 0;
+}
+
+static void snap_get(const uint32_t *w, omrctl_state *c, omrctl_estimator_state *e, counters *n) {
+  n->period = w[1];
+  __builtin_memcpy(c, w + 2, CTRL_FLOATS * 4);
+  w += 2 + CTRL_FLOATS;
   c->steps = w[0] | (uint64_t)w[1] << 32;
   w += 2;
-  w = get_f(w, e->x, 4);
-  w = get_f(w, e->p, 16);
-  w = get_f(w, e->pose, 3);
-  w = get_f(w, e->p_pose, 9);
-  w = get_f(w, e->score, 3);
-  w = get_f(w, e->offset, 3);
+  __builtin_memcpy(e, w, EST_FLOATS * 4);
+  w += EST_FLOATS;
   for (int i = 0; i < 3; i++) e->slipping[i] = *w++ != 0;
   e->steps = w[0] | (uint64_t)w[1] << 32;
   w += 2;
-  for (int i = 0; i < 3; i++) e->counts_prev[i] = *w++;
-  e->rejections = *w++;
-  e->ticks_prev = *w++;
-  lp->frame_errors = (uint16_t)*w++;
-  lp->wd_trips = (uint16_t)*w++;
+  __builtin_memcpy(e->counts_prev, w, EST_TAIL * 4);
+  w += EST_TAIL;
+  n->frame_errors = (uint16_t)w[0];
+  n->wd_trips = (uint16_t)w[1];
 }
 
 static bool slot_valid(const fil_slot *s) { return s->words[0] == SNAP_MAGIC && slot_crc(s->words) == s->crc; }
@@ -266,7 +247,8 @@ __attribute__((noinline)) static void save(fil_loop *lp, fil_retained *kept) {
   omrctl_estimator_state e;
   if (omrctl_snapshot(&lp->ctrl, &c) != OMRCTL_OK || omrctl_estimator8_snapshot(&lp->est, &e) != OMRCTL_OK) return;
   fil_slot *s = &kept->slots[kept->next & 1u];
-  snap_put(s->words, &c, &e, lp);
+  counters n = {lp->period, lp->frame_errors, lp->wd_trips};
+  snap_put(s->words, &c, &e, &n);
   s->crc = slot_crc(s->words);
   kept->next = (kept->next + 1u) & 1u;
 }
@@ -290,10 +272,9 @@ static void load(fil_loop *lp, const fil_retained *kept, const omrctl_params *pa
   bool v0 = slot_valid(&kept->slots[0]), v1 = slot_valid(&kept->slots[1]);
   if (!v0 && !v1) return;
   int newest = v0 && v1 ? ((int32_t)(kept->slots[1].words[1] - kept->slots[0].words[1]) > 0) : v1;
-  omrctl_state c;
+  omrctl_state c; /* every field from the slot */
   omrctl_estimator_state e;
   counters n;
-  if (omrctl_snapshot(&lp->ctrl, &c) != OMRCTL_OK || omrctl_estimator8_snapshot(&lp->est, &e) != OMRCTL_OK) return;
   snap_get(kept->slots[newest].words, &c, &e, &n);
   if (omrctl_restore(&lp->ctrl, &c, n.period) == OMRCTL_OK && omrctl_estimator8_restore(&lp->est, &e) == OMRCTL_OK) {
     lp->period = n.period;
@@ -321,15 +302,11 @@ omrctl_status fil_boot(fil_loop *lp, uint8_t paper_case, bool watchdog, const fi
   const omrctl_params *p = c == 2 ? &fil_params_case2 : &fil_params_case1;
   omrctl_status st = init(lp, p);
   if (st != OMRCTL_OK) return st;
+  /* Everything after the estimator starts at zero (false, no frame pending). */
+  __builtin_memset(&lp->pending, 0, sizeof *lp - offsetof(fil_loop, pending));
   lp->u_max = p->u_max;
-  lp->period = lp->since_valid = 0;
-  lp->frame_errors = lp->wd_trips = lp->last_seq = lp->tx_seq = 0;
-  for (int i = 0; i < 3; i++) lp->duty[i] = lp->held[i] = 0;
-  lp->has_pending = lp->tripped = lp->anchor = lp->warm = false;
   lp->watchdog = watchdog;
   lp->paper_case = c;
-  lp->rx_len = 0;
-  lp->rx_over = false;
   load(lp, kept, p);
   uint8_t h[FIL_MAX_PAYLOAD];
   h[0] = FIL_HELLO;
@@ -420,7 +397,7 @@ __attribute__((noinline)) static bool step_on(fil_loop *lp, const fil_sensor *s,
   for (int i = 0; i < 3; i++) {
     in.counts[i] = (uint32_t)s->enc[i];
     in.u[i] = (float)lp->duty[i] * lp->u_max / 32767.0f;
-    in.fix[i] = s->has_fix ? s->fix[i] : 0.0f;
+    in.fix[i] = s->fix[i]; /* read only with has_fix */
   }
   in.gyro_z = s->gyro;
   in.fix_age = 0.0f;

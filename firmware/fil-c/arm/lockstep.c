@@ -86,7 +86,7 @@ int main(void) {
   const uint8_t paper_case = case_from_cmdline();
 #endif
   if (fil_boot(&lp, paper_case, true, &_fil_retained, tx, &n) != OMRCTL_OK) {
-    semihosting_write0("omrctl-fil-c: the embedded parameters do not initialise\n");
+    semihosting_write0("fil-c: boot failed\n");
     return 3;
   }
   uart_write(tx, n);

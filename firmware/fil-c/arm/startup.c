@@ -25,7 +25,7 @@ __attribute__((noreturn)) void reset_handler(void) {
 }
 
 __attribute__((noreturn)) static void fault_handler(void) {
-  semihosting_write0("omrctl-fil-c: fault\n");
+  semihosting_write0("fil-c: fault\n");
   semihosting_exit(99);
 }
 

@@ -25,7 +25,12 @@ impl CLit for f32 {
     fn lit(&self) -> String {
         assert!(!self.is_nan(), "a parameter is NaN");
         if self.is_infinite() {
-            return if *self > 0.0 { "__builtin_inff()" } else { "-__builtin_inff()" }.into();
+            return if *self > 0.0 {
+                "__builtin_inff()"
+            } else {
+                "-__builtin_inff()"
+            }
+            .into();
         }
         format!("{self:e}f")
     }

@@ -1,4 +1,4 @@
-//! `omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults] [--impl I]`:
+//! `omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults] [--impl I] [--traj]`:
 //! a closed-loop firmware-in-the-loop session on the host, written as a wire log (the
 //! format the host side records). The loop (this crate's, as the firmware runs it) drives
 //! the test bed's plant of eq (11) (Section 4's robot and h, f64, RK4) on the paper's
@@ -7,13 +7,19 @@
 //! rate, a pose fix every K periods (0: none). `--faults` injects 1 % dropped SENSOR
 //! frames, a corrupted byte every 97 periods, a 200-period stall at 40 % of the run and a
 //! reset at 70 %. `--impl 1` records the HELLO frames a C build writes (impl 1; the
-//! default 0 is the Rust one's), for the C loop's measurement. Prints the verdict on the plant's true error: `max |e_i|/ρ_i`.
+//! default 0 is the Rust one's), for the C loop's measurement. `--traj` sends SENSOR_TRAJ
+//! frames instead: the reference is Section 4's circle as the firmware computes it, and the
+//! robot starts on it (the estimator, which starts at the origin, finds it through the
+//! fixes; the true error leaves the funnel: a test of the link's bytes, not of the control).
+//! Prints the verdict on the plant's true error: `max |e_i|/ρ_i`.
 //!
 //! The firmware's measurement build replays such a log on the Cortex-M4F and compares
 //! its bytes with the log's (scripts/fil-check).
 use omrctl_core::kinematics::h_matrix;
 use omrctl_fil::snap::Retained;
-use omrctl_fil::wire::{self, parse_actuator, sensor_payload, tick_payload, Sensor};
+use omrctl_fil::wire::{
+    self, parse_actuator, sensor_payload, sensor_traj_payload, tick_payload, Sensor, SensorTraj,
+};
 use omrctl_fil::{boot_device, volts_of, Config, Tx};
 use omrctl_fil_host::case_of;
 use omrctl_fw_ctl::Vector3;
@@ -39,10 +45,11 @@ fn framed(p: &[u8]) -> Vec<u8> {
 fn run() -> Result<String, String> {
     let mut a = std::env::args().skip(1);
     let out = a.next().ok_or(
-        "usage: omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults] [--impl I]",
+        "usage: omrctl-fil-session OUT.bin [--periods N] [--case 1|2] [--fix-every K] [--faults] [--impl I] [--traj]",
     )?;
     let (mut periods, mut case, mut fix_every, mut faults, mut imp) =
         (2000u32, 1u8, 20u32, false, 0u8);
+    let mut traj = false;
     while let Some(k) = a.next() {
         let mut num = |name: &str| -> Result<u32, String> {
             a.next()
@@ -55,6 +62,7 @@ fn run() -> Result<String, String> {
             "--fix-every" => fix_every = num("--fix-every")?,
             "--faults" => faults = true,
             "--impl" => imp = num("--impl")? as u8,
+            "--traj" => traj = true,
             _ => return Err(format!("unknown argument {k:?}")),
         }
     }
@@ -73,7 +81,12 @@ fn run() -> Result<String, String> {
     let mut log = Log(Vec::new());
     let mut dev = boot_device(pc, cfg, &kept, &mut tx).map_err(|e| e.to_string())?;
     log.rec(1, tx.bytes());
-    let mut xi = Vector3::zeros();
+    // With --traj the robot starts on the circle the firmware computes.
+    let mut xi = if traj {
+        circle(0.0).0
+    } else {
+        Vector3::zeros()
+    };
     let mut xd = Vector3::zeros();
     let mut phi = Vector3::<f64>::zeros();
     let mut rng = 0x2545_F491u32;
@@ -96,7 +109,7 @@ fn run() -> Result<String, String> {
         // The paper's circle moved to start where the robot and its estimator start (the
         // origin), so that the run starts inside the funnel.
         let (q0, dq, ddq) = circle(t);
-        let q = q0 - circle(0.0).0;
+        let q = if traj { q0 } else { q0 - circle(0.0).0 };
         let f = |v: Vector3<f64>| [v[0] as f32, v[1] as f32, v[2] as f32];
         let s = Sensor {
             seq: k as u16,
@@ -108,7 +121,19 @@ fn run() -> Result<String, String> {
             ddq_d: f(ddq),
         };
         let mut p = [0u8; 96];
-        let n = sensor_payload(&s, &mut p);
+        let n = if traj {
+            let st = SensorTraj {
+                seq: s.seq,
+                enc: s.enc,
+                gyro: s.gyro,
+                fix: s.fix,
+                traj: omrctl_fil::traj::TRAJ_CIRCLE,
+                k,
+            };
+            sensor_traj_payload(&st, &mut p)
+        } else {
+            sensor_payload(&s, &mut p)
+        };
         let mut bytes = framed(&p[..n]);
         rng ^= rng << 13;
         rng ^= rng >> 17;
@@ -162,7 +187,7 @@ fn run() -> Result<String, String> {
     }
     std::fs::write(&out, &log.0).map_err(|e| format!("{out}: {e}"))?;
     Ok(format!(
-        "periods={periods} frames={frames} case={case} faults={faults} max_true_e_over_rho={worst_all:.3} max_true_e_over_rho_inf_after_5s={worst:.3} last_2s={tail:.3} bytes={}",
+        "periods={periods} frames={frames} case={case} faults={faults} traj={traj} max_true_e_over_rho={worst_all:.3} max_true_e_over_rho_inf_after_5s={worst:.3} last_2s={tail:.3} bytes={}",
         log.0.len()
     ))
 }
