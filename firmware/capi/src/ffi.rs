@@ -532,6 +532,53 @@ unsafe fn est_update<const N: usize>(
     }
 }
 
+/// `init(*params, *model, tick_period_s)` of either estimator.
+///
+/// # Safety
+/// `params` and `model` as for [`read`].
+unsafe fn est_init<const N: usize>(
+    s: Option<&mut estimator::EstSlot<N>>,
+    params: *const omrctl_estimator_params,
+    model: *const omrctl_model,
+    tick_period_s: f32,
+) -> omrctl_status {
+    // SAFETY: the caller passes a params struct and a model (copied).
+    match (s, unsafe { read(params) }, unsafe { read(model) }) {
+        (Some(s), Some(p), Some(m)) => s.init(&p, &m, tick_period_s),
+        _ => OMRCTL_ERR_NULL,
+    }
+}
+
+/// `restore(*state)` of either estimator.
+///
+/// # Safety
+/// `state` as for [`read`].
+unsafe fn est_restore<const N: usize>(
+    s: Option<&mut estimator::EstSlot<N>>,
+    state: *const omrctl_estimator_state,
+) -> omrctl_status {
+    // SAFETY: the caller passes a state (copied).
+    match (s, unsafe { read(state) }) {
+        (Some(s), Some(st)) => s.restore(&st),
+        _ => OMRCTL_ERR_NULL,
+    }
+}
+
+/// `reanchor(input->counts, input->ticks)` of either estimator.
+///
+/// # Safety
+/// `input` as for [`read`].
+unsafe fn est_reanchor<const N: usize>(
+    s: Option<&mut estimator::EstSlot<N>>,
+    input: *const omrctl_estimator_input,
+) -> omrctl_status {
+    // SAFETY: the caller passes an input (copied).
+    match (s, unsafe { read(input) }) {
+        (Some(s), Some(i)) => s.reanchor(i.counts, i.ticks),
+        _ => OMRCTL_ERR_NULL,
+    }
+}
+
 /// `*state = snapshot()` of either estimator.
 ///
 /// # Safety
@@ -580,12 +627,7 @@ pub unsafe extern "C" fn omrctl_estimator_init(
     tick_period_s: f32,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage, a params struct and a model.
-    let (Some(s), Some(p), Some(m)) = (unsafe { est_slot(est) }, unsafe { read(params) }, unsafe {
-        read(model)
-    }) else {
-        return OMRCTL_ERR_NULL;
-    };
-    s.init(&p, &m, tick_period_s)
+    unsafe { est_init(est_slot(est), params, model, tick_period_s) }
 }
 
 /// One update from `*input`; on `OMRCTL_OK` writes `*output`. Errors: `OMRCTL_ERR_NULL`,
@@ -636,10 +678,7 @@ pub unsafe extern "C" fn omrctl_estimator_restore(
     state: *const omrctl_estimator_state,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage and a state (copied).
-    match unsafe { (est_slot(est), read(state)) } {
-        (Some(s), Some(st)) => s.restore(&st),
-        _ => OMRCTL_ERR_NULL,
-    }
+    unsafe { est_restore(est_slot(est), state) }
 }
 
 /// Makes `input->counts` and `input->ticks` the encoders' and the tick counter's
@@ -652,10 +691,7 @@ pub unsafe extern "C" fn omrctl_estimator_reanchor(
     input: *const omrctl_estimator_input,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage and an input (copied).
-    match unsafe { (est_slot(est), read(input)) } {
-        (Some(s), Some(i)) => s.reanchor(i.counts, i.ticks),
-        _ => OMRCTL_ERR_NULL,
-    }
+    unsafe { est_reanchor(est_slot(est), input) }
 }
 
 /// `omrctl_estimator_init` for the 8-sample estimator.
@@ -667,14 +703,7 @@ pub unsafe extern "C" fn omrctl_estimator8_init(
     tick_period_s: f32,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage, a params struct and a model.
-    let (Some(s), Some(p), Some(m)) =
-        (unsafe { est8_slot(est) }, unsafe { read(params) }, unsafe {
-            read(model)
-        })
-    else {
-        return OMRCTL_ERR_NULL;
-    };
-    s.init(&p, &m, tick_period_s)
+    unsafe { est_init(est8_slot(est), params, model, tick_period_s) }
 }
 
 /// `omrctl_estimator_update` for the 8-sample estimator (a fix older than 7 samples is
@@ -716,10 +745,7 @@ pub unsafe extern "C" fn omrctl_estimator8_restore(
     state: *const omrctl_estimator_state,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage and a state (copied).
-    match unsafe { (est8_slot(est), read(state)) } {
-        (Some(s), Some(st)) => s.restore(&st),
-        _ => OMRCTL_ERR_NULL,
-    }
+    unsafe { est_restore(est8_slot(est), state) }
 }
 
 /// `omrctl_estimator_reanchor` for the 8-sample estimator.
@@ -729,10 +755,7 @@ pub unsafe extern "C" fn omrctl_estimator8_reanchor(
     input: *const omrctl_estimator_input,
 ) -> omrctl_status {
     // SAFETY: the caller passes estimator storage and an input (copied).
-    match unsafe { (est8_slot(est), read(input)) } {
-        (Some(s), Some(i)) => s.reanchor(i.counts, i.ticks),
-        _ => OMRCTL_ERR_NULL,
-    }
+    unsafe { est_reanchor(est8_slot(est), input) }
 }
 
 /// `*s, *c = sin x, cos x` in float with the core's `sin_cos_f32` (what the Rust firmware
