@@ -522,7 +522,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // and the clock is a sum of checked intervals; every entry of ϑ̂_b⁺ is finite
         // when its bound is below half the largest finite value.
         let b_bound = match &rank_one {
-            Some(b) => b.bound(self.theta_b_bound, y_b_sq.sqrt()),
+            Some(b) => b.bound(self.theta_b_bound, crate::scalar::sqrt(y_b_sq)),
             None => self.theta_b_bound,
         };
         if b_bound.partial_cmp(&half_max::<T>()) != Some(core::cmp::Ordering::Less) {

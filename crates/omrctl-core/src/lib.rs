@@ -1,4 +1,8 @@
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![cfg_attr(
+    all(feature = "hw-sqrt", target_arch = "arm"),
+    feature(core_float_math)
+)]
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 

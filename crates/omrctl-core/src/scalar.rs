@@ -22,6 +22,8 @@ pub(crate) mod sealed {
         const HALF_MAX: Self;
         /// `(sin x, cos x)`.
         fn sin_cos_kernel(self) -> (Self, Self);
+        /// `√x`, correctly rounded.
+        fn sqrt_kernel(self) -> Self;
     }
 }
 
@@ -31,6 +33,15 @@ impl sealed::Kernels for f32 {
     fn sin_cos_kernel(self) -> (f32, f32) {
         sin_cos_f32(self)
     }
+    #[inline]
+    fn sqrt_kernel(self) -> f32 {
+        // IEEE 754 square roots are correctly rounded, libm's and the FPU's alike: the
+        // same bits either way.
+        #[cfg(all(feature = "hw-sqrt", target_arch = "arm"))]
+        return core::f32::math::sqrt(self);
+        #[cfg(not(all(feature = "hw-sqrt", target_arch = "arm")))]
+        return <f32 as ComplexField>::sqrt(self);
+    }
 }
 
 impl sealed::Kernels for f64 {
@@ -39,6 +50,10 @@ impl sealed::Kernels for f64 {
     fn sin_cos_kernel(self) -> (f64, f64) {
         <f64 as ComplexField>::sin_cos(self)
     }
+    #[inline]
+    fn sqrt_kernel(self) -> f64 {
+        <f64 as ComplexField>::sqrt(self)
+    }
 }
 
 /// `(sin x, cos x)` for the controller's use: [`sin_cos_f32`] in `f32`, the `RealField`
@@ -46,6 +61,14 @@ impl sealed::Kernels for f64 {
 #[inline(always)]
 pub(crate) fn sin_cos<T: Real>(x: T) -> (T, T) {
     sealed::Kernels::sin_cos_kernel(x)
+}
+
+/// `√x`: the `RealField` one, or with the `hw-sqrt` feature on an Arm target the FPU's
+/// `VSQRT.F32` in `f32` (libm's software `sqrtf` costs about 165 instructions a call on a
+/// Cortex-M4F). Both are correctly rounded, so the bits are the same.
+#[inline(always)]
+pub(crate) fn sqrt<T: Real>(x: T) -> T {
+    sealed::Kernels::sqrt_kernel(x)
 }
 
 /// `M v` for a 3×3 `M`, written out: nine products in a fixed order. nalgebra's generic

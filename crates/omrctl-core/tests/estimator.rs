@@ -482,3 +482,33 @@ fn a_tick_counter_times_the_updates_across_its_wrap() {
         .unwrap();
     assert!((o.dt - 2e-3).abs() < 1e-12);
 }
+
+/// Finite inputs whose arithmetic overflows (f32 voltages near `f32::MAX` through the model
+/// predictor) are refused after the filter has run on its working copy: the state, history
+/// included, is bit for bit what it was, and a good update afterwards is the same as on an
+/// estimator that never saw the bad one.
+#[test]
+fn an_overflowing_update_is_refused_and_changes_nothing() {
+    let mk = || Estimator::<f32, 8>::new(EstimatorParams::default(), RobotModel::paper()).unwrap();
+    let (mut e, mut twin) = (mk(), mk());
+    let inp = |k: u32, u: f32| EstimatorInput {
+        dt: 1e-3f32,
+        counts: [k * 3, 0u32.wrapping_sub(k), k],
+        gyro_z: 0.01,
+        u: Some(Vector3::new(u, -u, u)),
+        pose_fix: None,
+    };
+    for k in 0..20 {
+        e.update(&inp(k, 1.0)).unwrap();
+        twin.update(&inp(k, 1.0)).unwrap();
+    }
+    let before = e.snapshot();
+    assert_eq!(
+        e.update(&inp(20, 3.0e38)),
+        Err(EstimateError::Overflow { field: "nu" })
+    );
+    assert_eq!(e.snapshot().checksum(), before.checksum());
+    assert_eq!(e.snapshot(), before);
+    assert_eq!(e.update(&inp(20, 1.0)), twin.update(&inp(20, 1.0)));
+    assert_eq!(e.snapshot().checksum(), twin.snapshot().checksum());
+}

@@ -15,7 +15,7 @@ pub use params::EstimatorParams;
 
 use crate::error::ParamError;
 use crate::model::RobotModel;
-use crate::scalar::{c, Real};
+use crate::scalar::{c, sqrt, Real};
 use core::fmt;
 use filter::{diag4, dot4, pack, ph, predict_cov, rotate, scalar_update, unpack, wrap_pi, Mat4};
 use nalgebra::{Matrix3, Vector3};
@@ -342,6 +342,18 @@ const FIX: [&str; 3] = ["pose_fix.xi[0]", "pose_fix.xi[1]", "pose_fix.xi[2]"];
 /// overflow f32 arithmetic; far outside any workspace.
 const FIX_LIMIT: f64 = 1e6;
 
+/// The part of [`EstimatorState`] one update recomputes: what [`Estimator::update`]
+/// works on before it commits (the history, 10 N numbers, is only appended to).
+struct Filter<T> {
+    x: [T; 4],
+    p: Mat4<T>,
+    pose: Vector3<T>,
+    p_pose: Matrix3<T>,
+    score: Vector3<T>,
+    slipping: [bool; 3],
+    offset: Vector3<T>,
+}
+
 /// What fusing a fix did.
 struct FixResult<T> {
     accepted: bool,
@@ -496,7 +508,18 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                 z[i] = rate;
             }
         }
-        let mut s = self.state;
+        // The filter's part of the state, worked on aside (the history is not copied):
+        // committed only once every value is finite, so a refused update changes nothing.
+        let st = &self.state;
+        let mut s = Filter {
+            x: st.x,
+            p: st.p,
+            pose: st.pose,
+            p_pose: st.p_pose,
+            score: st.score,
+            slipping: st.slipping,
+            offset: st.offset,
+        };
         if !first {
             self.propagate(&mut s, inp, &z, dt);
             // Sequential scalar updates can round a variance below zero; a variance is
@@ -524,36 +547,28 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             return Err(EstimateError::Overflow { field: "xi" });
         }
         // Commit: the small state, then this sample into the history.
-        s.counts_prev = inp.counts;
-        s.steps = s.steps.wrapping_add(1).max(1);
-        let head = if s.len == 0 {
+        let st = &mut self.state;
+        let head = if st.len == 0 {
             0
         } else {
-            (s.head as usize + 1) % N
+            (st.head as usize + 1) % N
         };
-        let mut entry = [T::zero(); 10];
-        entry[0] = dt;
-        entry[1..4].copy_from_slice(s.pose.as_slice());
-        entry[4..10].copy_from_slice(&pack(&s.p_pose));
-        if let Some(slot) = s.history.get_mut(head) {
-            *slot = entry;
+        if let Some(slot) = st.history.get_mut(head) {
+            slot[0] = dt;
+            slot[1..4].copy_from_slice(s.pose.as_slice());
+            slot[4..10].copy_from_slice(&pack(&s.p_pose));
         }
-        s.head = head as u32;
-        s.len = (s.len + 1).min(N as u32);
-        self.state.x = s.x;
-        self.state.p = s.p;
-        self.state.pose = s.pose;
-        self.state.p_pose = s.p_pose;
-        self.state.score = s.score;
-        self.state.offset = s.offset;
-        self.state.slipping = s.slipping;
-        self.state.counts_prev = s.counts_prev;
-        self.state.steps = s.steps;
-        if let Some(slot) = self.state.history.get_mut(head) {
-            *slot = entry;
-        }
-        self.state.head = s.head;
-        self.state.len = s.len;
+        st.x = s.x;
+        st.p = s.p;
+        st.pose = s.pose;
+        st.p_pose = s.p_pose;
+        st.score = s.score;
+        st.offset = s.offset;
+        st.slipping = s.slipping;
+        st.counts_prev = inp.counts;
+        st.steps = st.steps.wrapping_add(1).max(1);
+        st.head = head as u32;
+        st.len = (st.len + 1).min(N as u32);
         let fix = match inp.pose_fix {
             Some(f) => self.fuse_fix(&f),
             None => FixResult {
@@ -567,13 +582,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     }
 
     /// (E2)–(E8): predict, the gyro and wheel updates, the slip scores, the pose.
-    fn propagate(
-        &self,
-        s: &mut EstimatorState<T, N>,
-        inp: &EstimatorInput<T>,
-        z: &Vector3<T>,
-        dt: T,
-    ) {
+    fn propagate(&self, s: &mut Filter<T>, inp: &EstimatorInput<T>, z: &Vector3<T>, dt: T) {
         let p = &self.params;
         let dv = &self.derived;
         let nu = Vector3::new(s.x[0], s.x[1], s.x[2]);
@@ -633,7 +642,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut fails = [false; 3];
         for i in 0..3 {
             let (_, hph) = ph(&s.p, &dv.h[i]);
-            let nis = (z[i] - dot4(&dv.h[i], &s.x)) / (hph + r_w).sqrt();
+            let nis = (z[i] - dot4(&dv.h[i], &s.x)) / sqrt(hph + r_w);
             let prev = s.score[i];
             s.score[i] = prev + k * (nis - prev);
             s.slipping[i] = s.score[i].abs() > p.slip_threshold;
@@ -807,7 +816,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     fn output(&self, z: &Vector3<T>, dt: T, fix: &FixResult<T>) -> EstimatorOutput<T> {
         let s = &self.state;
         let (vx, vy) = rotate(s.pose[2], s.x[0], s.x[1]);
-        let sd = |v: T| if v > T::zero() { v.sqrt() } else { T::zero() };
+        let sd = |v: T| if v > T::zero() { sqrt(v) } else { T::zero() };
         EstimatorOutput {
             xi: s.pose + s.offset,
             xi_dot: Vector3::new(vx, vy, s.x[2]),
@@ -846,7 +855,7 @@ fn condition<T: Real>(p: &Matrix3<T>, prior: &Matrix3<T>) -> Matrix3<T> {
     for i in 0..3 {
         for j in 0..3 {
             if i != j {
-                let m = (out[(i, i)] * out[(j, j)]).sqrt() * lim;
+                let m = sqrt(out[(i, i)] * out[(j, j)]) * lim;
                 if out[(i, j)] > m {
                     out[(i, j)] = m;
                 } else if out[(i, j)] < -m {
