@@ -6,6 +6,7 @@ use crate::cobs::{self, MAX_ENCODED, MAX_PAYLOAD};
 use crate::snap::Retained;
 use crate::wire::{self, FrameError, HostFrame, MAX_FRAME};
 use crate::{Config, Loop};
+use omrctl_core::crc::Crc32;
 use omrctl_core::{EstimatorParams, PaperParams, ParamError, RobotModel};
 
 /// Bytes received since the last delimiter.
@@ -57,11 +58,12 @@ impl Rx {
         if over {
             return Err(FrameError::TooLong);
         }
-        let mut p = [0u8; MAX_PAYLOAD];
-        let Some(n) = cobs::decode(self.buf.get(..len).unwrap_or(&[]), &mut p) else {
+        // Decoded in place, the CRC summed in the same pass.
+        let mut sum = Crc32::new();
+        let Some(n) = cobs::decode_in_place(&mut self.buf, len, &mut sum) else {
             return Err(FrameError::Cobs);
         };
-        wire::parse_host(p.get(..n).unwrap_or(&[]))
+        wire::parse_host_summed(self.buf.get(..n).unwrap_or(&[]), sum)
     }
 }
 
@@ -155,7 +157,7 @@ impl Device {
     /// One control period; `tx` gets its ACTUATOR frame.
     pub fn period(&mut self, kept: &mut Retained, tx: &mut Tx) {
         let a = self.lp.period(kept);
-        let mut p = [0u8; MAX_PAYLOAD];
+        let mut p = [0u8; wire::HEADER + wire::ACTUATOR_BODY + wire::CRC];
         let n = wire::actuator_payload(&a, &mut p);
         tx.put(p.get(..n).unwrap_or(&[]));
     }

@@ -101,8 +101,8 @@ impl Retained {
 
 fn crc(words: &[u32; WORDS]) -> u32 {
     let mut c = Crc32::new();
-    for w in words {
-        c.update(&w.to_le_bytes());
+    for &w in words {
+        c.push_u32(w);
     }
     c.finish()
 }

@@ -169,11 +169,20 @@ fn fix_of(p: &[u8], b: usize) -> Result<Option<[f32; 3]>, FrameError> {
 
 /// Parses one COBS-decoded payload (host → firmware).
 pub fn parse_host(p: &[u8]) -> Result<HostFrame, FrameError> {
+    let mut sum = Crc32::new();
+    sum.update(p);
+    parse_host_summed(p, sum)
+}
+
+/// [`parse_host`] of `p`, given `sum`, a CRC-32 run over all of `p` (the receiver's
+/// decode computes it as it goes): the CRC holds exactly when the sum of the payload
+/// with its own CRC is the residue ([`omrctl_core::crc::RESIDUE`]).
+pub fn parse_host_summed(p: &[u8], sum: Crc32) -> Result<HostFrame, FrameError> {
     if p.len() < HEADER + CRC {
         return Err(FrameError::Kind);
     }
     let n = p.len() - CRC;
-    if crc32(p.get(..n).unwrap_or(&[])) != le32(p, n) {
+    if sum.finish() != omrctl_core::crc::RESIDUE {
         return Err(FrameError::Crc);
     }
     let kind = p.first().copied().unwrap_or(0);
