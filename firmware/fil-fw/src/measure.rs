@@ -20,6 +20,7 @@ mod hw;
 #[path = "../../app/src/semihosting.rs"]
 #[allow(dead_code)]
 mod semihosting;
+mod session;
 
 use core::arch::asm;
 use core::panic::PanicInfo;
@@ -28,27 +29,10 @@ use cortex_m_rt::entry;
 use omrctl_fil::snap::Retained;
 use omrctl_fil::{Device, Tx};
 use semihosting::Line;
+use session::{limit_from_cmdline, systick, ticks, SESSION, SYST_CSR, SYST_CVR, SYST_RVR};
 
-#[link_section = ".session"]
-static SESSION: [u8; include_bytes!(concat!(env!("OUT_DIR"), "/session.bin")).len()] =
-    *include_bytes!(concat!(env!("OUT_DIR"), "/session.bin"));
-
-const SYST_CSR: *mut u32 = 0xE000_E010 as *mut u32;
-const SYST_RVR: *mut u32 = 0xE000_E014 as *mut u32;
-const SYST_CVR: *mut u32 = 0xE000_E018 as *mut u32;
 const PAINT_BYTES: usize = 8 * 1024;
 const PAINT: u32 = 0xC0FF_EE55;
-
-#[inline(always)]
-fn systick() -> u32 {
-    // SAFETY: read of a SysTick register.
-    unsafe { read_volatile(SYST_CVR) }
-}
-
-#[inline(always)]
-fn ticks(a: u32, b: u32) -> u64 {
-    u64::from(a.wrapping_sub(b) & 0x00ff_ffff)
-}
 
 #[inline(always)]
 fn sp() -> usize {
@@ -67,13 +51,18 @@ pub extern "C" fn omrctl_fw_mark() {
 }
 
 /// One period's bytes into the device, its output into `out`: what the firmware's
-/// receive loop does with them.
+/// receive loop does with them (with one `Tx` kept across periods, as the firmware's).
 #[inline(never)]
-fn feed(dev: &mut Device, kept: &mut Retained, bytes: &[u8], out: &mut [u8; 64]) -> usize {
-    let mut tx = Tx::new();
+fn feed(
+    dev: &mut Device,
+    kept: &mut Retained,
+    bytes: &[u8],
+    tx: &mut Tx,
+    out: &mut [u8; 64],
+) -> usize {
     let mut n = 0;
     for &b in bytes {
-        if dev.push(b, kept, &mut tx) {
+        if dev.push(b, kept, tx) {
             for &x in tx.bytes() {
                 if let Some(o) = out.get_mut(n) {
                     *o = x;
@@ -110,23 +99,6 @@ fn used((bottom, top): (usize, usize)) -> usize {
     top - p
 }
 
-fn limit_from_cmdline() -> u64 {
-    let mut buf = [0u8; 128];
-    let line = semihosting::cmdline(&mut buf);
-    let key = b"periods=";
-    let Some(i) = line.windows(key.len()).position(|w| w == key) else {
-        return u64::MAX;
-    };
-    let mut v = 0u64;
-    for &c in &line[i + key.len()..] {
-        if !c.is_ascii_digit() {
-            break;
-        }
-        v = v * 10 + u64::from(c - b'0');
-    }
-    v
-}
-
 #[entry]
 fn main() -> ! {
     let limit = limit_from_cmdline();
@@ -150,6 +122,7 @@ fn main() -> ! {
     let (mut periods, mut mismatches, mut first_bad) = (0u64, 0u64, u64::MAX);
     let (mut run_t, mut empty_t, mut max_t, mut max_stack, mut resets) =
         (0u64, 0u64, 0u64, 0usize, 0u64);
+    let mut ftx = Tx::new();
     let mut i = 0usize;
     while let Some(h) = SESSION.get(i..i + 5) {
         let len = u32::from_le_bytes([h[1], h[2], h[3], h[4]]) as usize;
@@ -164,13 +137,13 @@ fn main() -> ! {
                 }
                 omrctl_fw_mark();
                 let t0 = systick();
-                let _ = feed(&mut dev, &mut kept, &[], &mut out);
+                let _ = feed(&mut dev, &mut kept, &[], &mut ftx, &mut out);
                 let t1 = systick();
                 omrctl_fw_mark();
                 let area = paint();
                 omrctl_fw_mark();
                 let t2 = systick();
-                let n = feed(&mut dev, &mut kept, body, &mut out);
+                let n = feed(&mut dev, &mut kept, body, &mut ftx, &mut out);
                 let t3 = systick();
                 omrctl_fw_mark();
                 let stack = used(area);
