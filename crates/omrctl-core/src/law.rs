@@ -72,8 +72,9 @@ pub fn sliding_term<T: Real>(
     boundary_layer: T,
     gain_cap: T,
 ) -> (Vector3<T>, bool) {
-    let robust = g_inv.component_mul(eta_hat_plus_psi).norm();
-    let ns = s.norm();
+    // `sqrt(norm_squared)` is nalgebra's `norm()`, with the square root the core's kernel.
+    let robust = crate::scalar::sqrt(g_inv.component_mul(eta_hat_plus_psi).norm_squared());
+    let ns = crate::scalar::sqrt(s.norm_squared());
     let den = if ns > boundary_layer {
         ns
     } else {
