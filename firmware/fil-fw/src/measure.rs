@@ -29,7 +29,7 @@ use cortex_m_rt::entry;
 use omrctl_fil::snap::Retained;
 use omrctl_fil::{Device, Tx};
 use semihosting::Line;
-use session::{limit_from_cmdline, systick, ticks, SESSION, SYST_CSR, SYST_CVR, SYST_RVR};
+use session::{limit_from_cmdline, records, systick, ticks, SYST_CSR, SYST_CVR, SYST_RVR};
 
 const PAINT_BYTES: usize = 8 * 1024;
 const PAINT: u32 = 0xC0FF_EE55;
@@ -123,14 +123,8 @@ fn main() -> ! {
     let (mut run_t, mut empty_t, mut max_t, mut max_stack, mut resets) =
         (0u64, 0u64, 0u64, 0usize, 0u64);
     let mut ftx = Tx::new();
-    let mut i = 0usize;
-    while let Some(h) = SESSION.get(i..i + 5) {
-        let len = u32::from_le_bytes([h[1], h[2], h[3], h[4]]) as usize;
-        let Some(body) = SESSION.get(i + 5..i + 5 + len) else {
-            break;
-        };
-        i += 5 + len;
-        match h[0] {
+    for (kind, body) in records() {
+        match kind {
             0 => {
                 if periods >= limit {
                     break;

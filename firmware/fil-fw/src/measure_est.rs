@@ -20,7 +20,7 @@ use cortex_m_rt::entry;
 use omrctl_fil::snap::Retained;
 use omrctl_fil::Tx;
 use semihosting::Line;
-use session::{limit_from_cmdline, systick, ticks, SESSION, SYST_CSR, SYST_CVR, SYST_RVR};
+use session::{limit_from_cmdline, records, systick, ticks, SYST_CSR, SYST_CVR, SYST_RVR};
 
 #[entry]
 fn main() -> ! {
@@ -75,9 +75,8 @@ struct EstTicks {
 /// session).
 #[inline(never)]
 fn estimator_alone(limit: u64, u_max: f32) -> EstTicks {
-    use omrctl_core::{EstimatorInput, EstimatorParams, PoseFix};
+    use omrctl_core::EstimatorParams;
     use omrctl_fil::wire::{parse_actuator, HostFrame};
-    use omrctl_fw_ctl::Vector3;
     let new = || omrctl_fil::Est::new(EstimatorParams::default(), omrctl_fil::robot());
     let Ok(mut est) = new() else {
         return EstTicks::default();
@@ -87,14 +86,8 @@ fn estimator_alone(limit: u64, u_max: f32) -> EstTicks {
     let mut pending = None;
     let mut duty = [0i16; 3];
     let (mut now, mut periods) = (0u32, 0u64);
-    let mut i = 0usize;
-    while let Some(h) = SESSION.get(i..i + 5) {
-        let len = u32::from_le_bytes([h[1], h[2], h[3], h[4]]) as usize;
-        let Some(body) = SESSION.get(i + 5..i + 5 + len) else {
-            break;
-        };
-        i += 5 + len;
-        match h[0] {
+    for (kind, body) in records() {
+        match kind {
             0 => {
                 if periods >= limit {
                     break;
@@ -109,17 +102,7 @@ fn estimator_alone(limit: u64, u_max: f32) -> EstTicks {
                         Ok(HostFrame::Tick { .. }) => {
                             now = now.wrapping_add(1);
                             let Some(s) = pending.take() else { continue };
-                            let u = duty.map(|d| omrctl_fil::volts_of(d, u_max));
-                            let inp = EstimatorInput {
-                                dt: 0.0,
-                                counts: s.enc.map(|e| e as u32),
-                                gyro_z: s.gyro,
-                                u: Some(Vector3::from(u)),
-                                pose_fix: s.fix.map(|xi| PoseFix {
-                                    xi: Vector3::from(xi),
-                                    age: 0.0,
-                                }),
-                            };
+                            let inp = omrctl_fil::est_input(&s, duty, u_max);
                             let t0 = systick();
                             let t1 = systick();
                             let t2 = systick();

@@ -38,3 +38,16 @@ pub fn limit_from_cmdline() -> u64 {
     }
     v
 }
+
+/// The session's records in order: `(kind, body)` (0 the host's bytes of a period, 1 the
+/// firmware's bytes, 2 a reset), up to the first truncated one.
+pub fn records() -> impl Iterator<Item = (u8, &'static [u8])> {
+    let mut i = 0usize;
+    core::iter::from_fn(move || {
+        let h = SESSION.get(i..i + 5)?;
+        let len = u32::from_le_bytes([h[1], h[2], h[3], h[4]]) as usize;
+        let body = SESSION.get(i + 5..i + 5 + len)?;
+        i += 5 + len;
+        Some((h[0], body))
+    })
+}

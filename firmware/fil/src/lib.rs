@@ -37,7 +37,7 @@ use wire::{status, Actuator, HostFrame, Sensor};
 /// The estimator's history of past samples for delayed pose fixes: 8 periods (8 ms). The
 /// link's pose fix carries no age (it is taken as measured at its period, age 0), so the
 /// history is only used for the current sample; `omrctl_core::DefaultEstimator`'s 64 would put
-/// 2 KiB more on the update's stack (the update works on a copy of the whole state).
+/// 2 KiB more in the loop's state for nothing.
 pub const HORIZON: usize = 8;
 /// The estimator the loop runs.
 pub type Est = Estimator<f32, HORIZON>;
@@ -116,6 +116,23 @@ pub fn duty_of(u: f32, u_max: f32) -> i16 {
 /// The voltage the host applies for duty `d`: `d · u_max / 32767`.
 pub fn volts_of(d: i16, u_max: f32) -> f32 {
     f32::from(d) * u_max / Q15
+}
+
+/// The estimator's input of a period: the frame's encoders, gyro and fix (taken as
+/// measured at the period, age 0), and the voltages of the duties applied since the
+/// previous period (`dt` is set by `update_at_ticks`).
+#[inline(always)]
+pub fn est_input(s: &Sensor, duty: [i16; 3], u_max: f32) -> EstimatorInput<f32> {
+    EstimatorInput {
+        dt: 0.0,
+        counts: s.enc.map(|e| e as u32),
+        gyro_z: s.gyro,
+        u: Some(Vector3::from(duty.map(|d| volts_of(d, u_max)))),
+        pose_fix: s.fix.map(|xi| PoseFix {
+            xi: Vector3::from(xi),
+            age: 0.0,
+        }),
+    }
 }
 
 /// The loop: controller, estimator, watchdog, counters.
@@ -258,17 +275,7 @@ impl Loop {
         st: &mut u16,
         ratio: &mut f32,
     ) -> bool {
-        let u = self.duty.map(|d| volts_of(d, self.u_max));
-        let inp = EstimatorInput {
-            dt: 0.0,
-            counts: s.enc.map(|e| e as u32),
-            gyro_z: s.gyro,
-            u: Some(Vector3::from(u)),
-            pose_fix: s.fix.map(|xi| PoseFix {
-                xi: Vector3::from(xi),
-                age: 0.0,
-            }),
-        };
+        let inp = est_input(s, self.duty, self.u_max);
         let e = match self.est.update_at_ticks(now, PERIOD_S, &inp) {
             Ok(e) => e,
             Err(_) => {
