@@ -29,7 +29,7 @@ use cortex_m_rt::entry;
 use omrctl_fil::snap::Retained;
 use omrctl_fil::{Device, Tx};
 use semihosting::Line;
-use session::{limit_from_cmdline, records, systick, ticks, SYST_CSR, SYST_CVR, SYST_RVR};
+use session::{limit_from_cmdline, records, systick, ticks, SESSION, SYST_CSR, SYST_CVR, SYST_RVR};
 
 const PAINT_BYTES: usize = 8 * 1024;
 const PAINT: u32 = 0xC0FF_EE55;
