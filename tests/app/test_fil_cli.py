@@ -150,7 +150,7 @@ def test_qemu_firmware_survives_a_stall_and_warm_and_cold_resets(
 @pytest.mark.slow
 @pytest.mark.parametrize("case", [1, 2])
 def test_the_full_20_s_run_on_qemu(tmp_path: Path, qemu: list[str], replay: list[str], case: int) -> None:
-    """The issue's target run: 20 s at 1 kHz on the emulated board, the funnel held and
+    """The target run: 20 s at 1 kHz on the emulated board, the funnel held and
     every frame bit-identical in the replay (some 2-10 minutes of wall time each)."""
     status, doc = _run(tmp_path, qemu, replay, "--case", str(case), "--duration", "20")
     v = doc["verdict"]

@@ -168,7 +168,7 @@ fn a_robot_that_cannot_be_served_is_refused_by_its_property() {
     };
     let e = PaperParams::recommended(PaperCase::Case1, &slippery).unwrap_err();
     assert!(e.field.starts_with("model."), "{e}");
-    // The robots of the issue that the old bounds refused by `g_o`.
+    // Robots that the old bounds refused by `g_o`.
     for m in [
         RobotModel { m: 30.0, ..p },
         RobotModel { m: 50.0, ..p },
