@@ -113,6 +113,10 @@ FW_ELF = ROOT / "firmware" / "target" / "thumbv7em-none-eabihf" / "release" / "o
 
 @pytest.fixture(scope="module")
 def qemu() -> list[str]:
+    return _rust_firmware()
+
+
+def _rust_firmware() -> list[str]:
     _require(None if shutil.which("qemu-system-arm") else "qemu-system-arm is not installed")
     elf = os.environ.get("OMRCTL_FIL_FIRMWARE") or str(FW_ELF)
     _require(
@@ -147,13 +151,42 @@ def test_qemu_firmware_survives_a_stall_and_warm_and_cold_resets(
     assert [(h["boot"], h["case"]) for h in doc["hellos"]] == [(0, 2), (1, 2), (0, 2)]  # type: ignore[index, union-attr]
 
 
-@pytest.mark.slow
+C_ELF_DIR = ROOT / "firmware" / "target" / "fil-c"
+
+
+def _c_firmware(case: int) -> list[str]:
+    """The LOCKSTEP build of the loop written in C (firmware/fil-c), one per case: it
+    embeds its case's preset (scripts/fil-check builds both)."""
+    _require(None if shutil.which("qemu-system-arm") else "qemu-system-arm is not installed")
+    elf = C_ELF_DIR / f"omrctl-fil-c-case{case}.elf"
+    _require(None if elf.is_file() else f"the C lockstep firmware is not built at {elf} (scripts/fil-check builds it)")
+    return ["--target", "qemu", "--firmware", str(elf), "--timeout", "20"]
+
+
 @pytest.mark.parametrize("case", [1, 2])
-def test_the_full_20_s_run_on_qemu(tmp_path: Path, qemu: list[str], replay: list[str], case: int) -> None:
-    """The target run: 20 s at 1 kHz on the emulated board, the funnel held and
-    every frame bit-identical in the replay (some 2-10 minutes of wall time each)."""
-    status, doc = _run(tmp_path, qemu, replay, "--case", str(case), "--duration", "20")
+def test_the_c_firmware_on_qemu_holds_the_funnel_and_replays_bit_identically(
+    tmp_path: Path, replay: list[str], case: int
+) -> None:
+    """The C loop through include/omrctl.h on the same board and link: its HELLO says C,
+    and the Rust replay regenerates every byte it wrote."""
+    status, doc = _run(tmp_path, _c_firmware(case), replay, "--case", str(case), "--duration", "1")
+    v = doc["verdict"]
+    assert isinstance(v, dict)
+    assert status == 0 and v["passed"] and v["replay_identical"] is True and doc["periods"] == 1001
+    assert doc["firmware_impl"] == "C"
+    assert doc["hellos"] == [{"period": 0, "boot": 0, "version": 2, "impl": 1, "case": case}]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("impl", ["rust", "c"])
+@pytest.mark.parametrize("case", [1, 2])
+def test_the_full_20_s_run_on_qemu(tmp_path: Path, replay: list[str], case: int, impl: str) -> None:
+    """The target run: 20 s at 1 kHz on the emulated board, the Rust loop and the C one,
+    the funnel held and every frame bit-identical in the replay (about a minute of wall
+    time each, more under load)."""
+    target = _c_firmware(case) if impl == "c" else _rust_firmware()
+    status, doc = _run(tmp_path, target, replay, "--case", str(case), "--duration", "20")
     v = doc["verdict"]
     assert isinstance(v, dict)
     assert status == 0 and v["passed"] and v["funnel_held"] and v["replay_identical"] is True
-    assert doc["periods"] == 20_001
+    assert doc["periods"] == 20_001 and doc["firmware_impl"] == {"rust": "Rust", "c": "C"}[impl]
