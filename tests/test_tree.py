@@ -27,30 +27,10 @@ TESTED_ELSEWHERE = {
 NOT_YET_MIRRORED = {
     "app/animate_command.py",  # tests/view/test_animate.py
     "app/one_run.py",  # tests/app/test_cli.py
-    "core/defaults.py",
-    "core/machine.py",
     "core/numpy_law.py",  # tests/core/test_numpy_step.py
-    "core/presets.py",  # tests/core/test_params_io.py
     "loop/log/raw.py",  # tests/loop/log/test_format.py
     "loop/log/signals.py",  # tests/loop/log/test_format.py
-    "loop/protocols.py",  # tests/test_package_output_lists.py
-    "loop/record.py",  # tests/loop/test_engine.py
     "loop/result.py",  # tests/loop/test_engine_dummy.py
-    "studies/eval/claims.py",  # tests/studies/test_eval.py, for all of studies/eval
-    "studies/eval/distributed.py",
-    "studies/eval/draws.py",
-    "studies/eval/figures.py",
-    "studies/eval/jobs.py",
-    "studies/eval/report.py",
-    "studies/eval/runner.py",
-    "studies/eval/spec.py",
-    "studies/eval/stats.py",
-    "studies/eval/tables.py",
-    "studies/eval/targets.py",
-    "studies/faults/figures.py",  # tests/studies/test_faults.py, for all of studies/faults
-    "studies/faults/hooks.py",
-    "studies/faults/runs.py",
-    "studies/faults/study.py",
     "studies/fil/link.py",  # tests/studies/fil/test_driver.py and test_verdict.py
     "studies/fil/loopback.py",
     "studies/fil/record.py",
@@ -62,7 +42,6 @@ NOT_YET_MIRRORED = {
     "studies/traction_study.py",
     "view/_plotting.py",  # tests/view/test_plots.py
     "view/render.py",  # tests/view/test_animate.py
-    "world/actuators.py",
     "world/estimation.py",  # tests/studies/test_estimation_study.py
     "world/plant/dynamics.py",  # tests/world/plant/test_scalar.py, through Plant
 }

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from omrctl.loop.metrics import Metrics, compute_metrics
+from omrctl.loop.metrics import Metrics, MetricsAccumulator, compute_metrics
 
 
 def _grid(n: int = 11, t_end: float = 10.0) -> np.ndarray:
@@ -111,3 +111,20 @@ def test_input_validation() -> None:
         compute_metrics(t[::-1], z, z, z, np.zeros(11))
     with pytest.raises(ValueError):
         compute_metrics(t, z, z, z, np.zeros(3))
+
+
+def test_cap_and_late_switch_shares_count_their_intervals() -> None:
+    """2 s at 1 ms: the cap flag on for t < 0.5 s, varrho = 1 from t = 1.5 s on: the cap
+    share is 0.25 of the run and the late share (after t = 1 s) is 0.5 of [1, 2] s."""
+    t = np.arange(2001) * 1e-3
+    k = t.size
+    acc = MetricsAccumulator(1, t_end=float(t[-1]), tail_window=0.5, period=1e-3, settle_time=1.0)
+    z = np.zeros((k, 1, 3))
+    q = np.where(t >= 1.5 - 1e-9, 1.0, 0.0)[:, None]
+    cap = (t < 0.5 - 1e-9)[:, None]
+    for part in (slice(0, 700), slice(700, k)):  # two blocks: the sums carry over
+        acc.update(t[part], z[part], z[part] + 1.0, z[part], q[part], dt=1e-3, capped=cap[part])
+    s = acc.summary()
+    assert s["cap_share"][0] == pytest.approx(0.25, abs=1e-9)
+    assert s["late_switch_share"][0] == pytest.approx(0.5, abs=1e-9)
+    assert s["switch_share"][0] == pytest.approx(0.25, abs=1e-9)

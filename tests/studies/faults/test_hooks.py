@@ -1,5 +1,5 @@
-"""Shortened versions of the fault study (omrctl.studies.faults; the full runs and their traces
-are in docs/RELIABILITY.md, "Faults")."""
+"""omrctl.studies.faults.hooks: the faults as closed-loop hooks, each run shortened (the full
+runs and their traces are in docs/RELIABILITY.md, "Faults")."""
 
 from __future__ import annotations
 
