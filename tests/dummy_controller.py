@@ -1,5 +1,5 @@
 """A dummy controller for the closed-loop tests: computed-torque PD with its own funnel
-check, in the controller's step protocol (shared by tests/loop/test_engine_dummy.py,
+check, in the controller's step protocol (shared by tests/loop/test_result.py,
 tests/core/test_progress.py and tests/view/test_plots.py)."""
 
 from __future__ import annotations

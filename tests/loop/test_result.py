@@ -1,4 +1,5 @@
-"""Closed-loop runner with a dummy controller (tests/dummy_controller.py); the progress bar
+"""omrctl.loop.result: simulate() and its SimResult, with a dummy controller
+(tests/dummy_controller.py); the engine beneath is tests/loop/test_engine.py, the progress bar
 and the paper figures it feeds are tested in tests/core/test_progress.py and
 tests/view/test_plots.py."""
 
