@@ -25,23 +25,13 @@ TESTED_ELSEWHERE = {
 # yet split out by module. The list may only shrink: a module here that gains its mirrored
 # file fails the second test below until it is taken off.
 NOT_YET_MIRRORED = {
-    "app/animate_command.py",  # tests/view/test_animate.py
-    "app/one_run.py",  # tests/app/test_cli.py
     "core/numpy_law.py",  # tests/core/test_numpy_step.py
-    "loop/log/raw.py",  # tests/loop/log/test_format.py
-    "loop/log/signals.py",  # tests/loop/log/test_format.py
-    "loop/result.py",  # tests/loop/test_engine_dummy.py
-    "studies/fil/link.py",  # tests/studies/fil/test_driver.py and test_verdict.py
-    "studies/fil/loopback.py",
-    "studies/fil/record.py",
-    "studies/fil/wire.py",  # tests/studies/fil/test_codec.py
     "studies/identify/figures.py",  # tests/app/test_identify_cli.py (fit --figure)
     "studies/identify/study.py",  # tests/studies/identify (its excite, noisy_log, differentiated_fit)
     "studies/mujoco_bench.py",
     "studies/mujoco_study.py",
     "studies/traction_study.py",
     "view/_plotting.py",  # tests/view/test_plots.py
-    "view/render.py",  # tests/view/test_animate.py
     "world/estimation.py",  # tests/studies/test_estimation_study.py
     "world/plant/dynamics.py",  # tests/world/plant/test_scalar.py, through Plant
 }

@@ -5,37 +5,21 @@ and the recording of ``omrctl fil``."""
 from __future__ import annotations
 
 import json
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-import omrctl.world.mujoco
+import omrctl.world.mujoco  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
-import omrctl
 from omrctl.app.fil_cli import main
-from omrctl.studies.fil.driver import FilConfig, FilTrace, robot_model, run_lockstep
+from omrctl.studies.fil.driver import FilConfig, FilTrace
 from omrctl.studies.fil.faults import Fate, FaultPlan
-from omrctl.studies.fil.loopback import LoopbackDevice, LoopbackLink
-from omrctl.studies.fil.record import run_replay
 from omrctl.studies.fil.verdict import Gap, gaps, judge
-
-STALL = FilConfig(duration=1.6, faults=FaultPlan(stalls=((0.8, 0.2),)))
-
-
-def run(config: FilConfig, *, watchdog: bool = True) -> FilTrace:
-    est = omrctl.EstimatorParams(pose_0=list(config.xi0), counts_per_rev=config.counts_per_rev)
-    dev = LoopbackDevice(config.params(), est, robot_model(), watchdog=watchdog)
-    return run_lockstep(LoopbackLink(dev), config, progress=False)
-
-
-@pytest.fixture(scope="module")
-def stalled() -> FilTrace:
-    return run(STALL)
+from tests.studies.fil.conftest import STALL, run
 
 
 def test_gaps_find_the_first_all_zero_period() -> None:
@@ -104,17 +88,6 @@ def test_the_funnel_verdict_reads_the_true_pose(stalled: FilTrace) -> None:
     xi[1200, 0] += 0.5  # 0.5 m off at t = 1.2 s, beyond any rho
     v = judge(replace(stalled, xi=xi), p, periods=STALL.periods)
     assert not v.funnel_held and v.max_ratio > 1.0
-
-
-def test_the_replay_verdict_follows_the_tool_s_exit_status(tmp_path: Path, stalled: FilTrace) -> None:
-    wire = tmp_path / "wire.bin"
-    wire.write_bytes(b"")
-    ok = run_replay([sys.executable, "-c", "print('3 frames identical')"], wire)
-    bad = run_replay([sys.executable, "-c", "print('frame 2 differs'); raise SystemExit(1)"], wire)
-    assert ok == (True, "3 frames identical") and bad == (False, "frame 2 differs")
-    p = STALL.params()
-    assert judge(stalled, p, periods=STALL.periods, replay=ok).passed
-    assert not judge(stalled, p, periods=STALL.periods, replay=bad).passed
 
 
 def test_omrctl_fil_records_like_simulate(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
