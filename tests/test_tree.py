@@ -26,14 +26,8 @@ TESTED_ELSEWHERE = {
 # file fails the second test below until it is taken off.
 NOT_YET_MIRRORED = {
     "core/numpy_law.py",  # tests/core/test_numpy_step.py
-    "studies/identify/figures.py",  # tests/app/test_identify_cli.py (fit --figure)
     "studies/identify/study.py",  # tests/studies/identify (its excite, noisy_log, differentiated_fit)
-    "studies/mujoco_bench.py",
     "studies/mujoco_study.py",
-    "studies/traction_study.py",
-    "view/_plotting.py",  # tests/view/test_plots.py
-    "world/estimation.py",  # tests/studies/test_estimation_study.py
-    "world/plant/dynamics.py",  # tests/world/plant/test_scalar.py, through Plant
 }
 
 

@@ -1,5 +1,5 @@
 """The one closed loop (omrctl.loop): rows and blocks, failures, hooks, plants, the
-streaming metrics, and the package's promises (deprecated paths, the plot extra)."""
+streaming metrics, and the package's promise of the deprecated paths."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 import omrctl
+from omrctl.loop import Accumulate, Delayed, Held, Noisy, Recorder, SupplyLimit, run, simulate
 from omrctl.loop.baselines import PID, Funnel, PIDBank, PIDGains
 from omrctl.loop.metrics import MetricsAccumulator, compute_metrics
 from omrctl.world.plant import Plant, PlantBank, PlantParams, SensorNoise
 from omrctl.world.references import Circle
-from omrctl.loop import Accumulate, Delayed, Held, Noisy, Recorder, SupplyLimit, run, simulate
 
 
 def _rows_run(blocks: Any, plant: Any, xi0: np.ndarray, **kw: Any) -> tuple[Any, dict[str, np.ndarray]]:
@@ -79,7 +79,7 @@ def test_a_failed_row_is_parked_and_the_others_go_on() -> None:
     assert loop.alive.tolist() == [True, False, True]
     assert loop.errors == [None, "voltage not finite", None]
     assert loop.fail_time[1] == 0.5 and np.isnan(loop.fail_time[[0, 2]]).all()
-    k = int(round(0.5 * 1000))
+    k = round(0.5 * 1000)
     assert not rows["alive"][k:, 1].any() and rows["alive"][:k, 1].all()
     assert (rows["u_plant"][k:, 1] == 0.0).all()  # parked: no voltage, on the reference
     ok_loop, ok = _rows_run(omrctl.ControllerBank(omrctl.Params.paper(1), n=3), PlantBank(n=3), xi0)
@@ -173,7 +173,8 @@ def test_the_old_module_path_still_works_with_a_warning() -> None:
     assert m.simulate is omrctl.simulate
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
-        from omrctl.simulate import SimResult, simulate as old_simulate
+        from omrctl.simulate import SimResult
+        from omrctl.simulate import simulate as old_simulate
 
         assert old_simulate is omrctl.simulate and SimResult is omrctl.SimResult
     assert any(issubclass(x.category, DeprecationWarning) and "omrctl.loop" in str(x.message) for x in w)
@@ -183,19 +184,4 @@ def test_the_old_module_path_still_works_with_a_warning() -> None:
     assert proc.returncode != 0 and "omrctl.studies.eval" in proc.stderr
     code = "from omrctl.evaluate import evaluate; import omrctl.studies.eval as e; print(evaluate is e.evaluate)"
     proc = subprocess.run([sys.executable, "-W", "ignore", "-c", code], capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0 and proc.stdout.strip() == "True", proc.stderr
-
-
-def test_plotting_without_matplotlib_names_the_extra(tmp_path: Any) -> None:
-    block = "import sys; sys.modules['matplotlib'] = None\n"
-    proc = subprocess.run([sys.executable, "-c", block + "from omrctl.app.cli import main; "
-                           f"sys.exit(main(['reproduce', '--out', {str(tmp_path)!r}, '--rates', '']))"],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2 and "omrctl[plot]" in proc.stderr, proc.stderr
-    proc = subprocess.run([sys.executable, "-c", block + "import omrctl.view.plots"], capture_output=True, text=True,
-                          timeout=60)
-    assert proc.returncode != 0 and "omrctl[plot]" in proc.stderr
-    proc = subprocess.run([sys.executable, "-c", block + "import omrctl, omrctl.studies.eval, omrctl.studies.faults; "
-                           "print(omrctl.simulate(omrctl.Controller(omrctl.Params.paper(1)), duration=0.1).completed)"],
-                          capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip() == "True", proc.stderr
