@@ -20,14 +20,11 @@ TESTED_ELSEWHERE = {
     "core/_typing.py",
 }
 
-# Modules with no test file of their own yet: exercised through their package's facade test
-# (tests/<path>/test_<package>.py), the file named beside them, or their callers' tests, not
-# yet split out by module. The list may only shrink: a module here that gains its mirrored
-# file fails the second test below until it is taken off.
+# Modules with no test file of their own yet, each with where it is tested today. The list
+# may only shrink: a module here that gains its mirrored file fails the second test below
+# until it is taken off.
 NOT_YET_MIRRORED = {
     "core/numpy_law.py",  # tests/core/test_numpy_step.py
-    "studies/identify/study.py",  # tests/studies/identify (its excite, noisy_log, differentiated_fit)
-    "studies/mujoco_study.py",
 }
 
 
