@@ -110,6 +110,7 @@ def test_floats_and_numpy_rows_give_the_same_step() -> None:
 def test_the_substeps_cover_the_period_within_the_largest_step() -> None:
     assert substeps_for(1e-3, 1e-3) == 1
     assert substeps_for(1e-3, 4e-4) == 3  # ceil(2.5)
-    assert substeps_for(2e-3, 1e-3) == 2  # no extra step from rounding
+    assert substeps_for(2e-3, 1e-3) == 2
+    assert substeps_for(1 / 300, 1 / 3000) == 10  # 10.000000000000002 in floats: no extra step from rounding
     assert substeps_for(1e-3, 1.0, substeps=4) == 4
     assert substeps_for(5e-3, 1e-3, substeps=2) == 5
