@@ -83,7 +83,8 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
 def test_results_dict_is_json_and_has_every_job_and_controller(tiny_evaluation: Evaluation) -> None:
     ev = tiny_evaluation
     d = json.loads(json.dumps(results_dict(ev)))  # plain JSON: no numpy scalar, no NaN or inf left raw
-    assert d["command"] == command(ev.config) == "omrctl evaluate (configuration tiny)"
+    assert d["command"] == command(ev.config) == "omrctl evaluate --runs 2"  # not quick: the full suite's flags
+    assert command(SuiteConfig.quick()) == "omrctl evaluate --quick" and command(SuiteConfig.full()) == "omrctl evaluate"
     assert [(j["group"], j["scenario"], j["condition"]) for j in d["jobs"]] == [
         (r.job.group, r.job.scenario, r.job.condition.key) for r in ev.results
     ]
