@@ -20,51 +20,11 @@ TESTED_ELSEWHERE = {
     "core/_typing.py",
 }
 
-# Modules with no test file of their own yet: exercised through their package's facade test
-# (tests/<path>/test_<package>.py), the file named beside them, or their callers' tests, not
-# yet split out by module. The list may only shrink: a module here that gains its mirrored
-# file fails the second test below until it is taken off.
+# Modules with no test file of their own yet, each with where it is tested today. The list
+# may only shrink: a module here that gains its mirrored file fails the second test below
+# until it is taken off.
 NOT_YET_MIRRORED = {
-    "app/animate_command.py",  # tests/view/test_animate.py
-    "app/one_run.py",  # tests/app/test_cli.py
-    "core/defaults.py",
-    "core/machine.py",
     "core/numpy_law.py",  # tests/core/test_numpy_step.py
-    "core/presets.py",  # tests/core/test_params_io.py
-    "loop/log/raw.py",  # tests/loop/log/test_format.py
-    "loop/log/signals.py",  # tests/loop/log/test_format.py
-    "loop/protocols.py",  # tests/test_package_output_lists.py
-    "loop/record.py",  # tests/loop/test_engine.py
-    "loop/result.py",  # tests/loop/test_engine_dummy.py
-    "studies/eval/claims.py",  # tests/studies/test_eval.py, for all of studies/eval
-    "studies/eval/distributed.py",
-    "studies/eval/draws.py",
-    "studies/eval/figures.py",
-    "studies/eval/jobs.py",
-    "studies/eval/report.py",
-    "studies/eval/runner.py",
-    "studies/eval/spec.py",
-    "studies/eval/stats.py",
-    "studies/eval/tables.py",
-    "studies/eval/targets.py",
-    "studies/faults/figures.py",  # tests/studies/test_faults.py, for all of studies/faults
-    "studies/faults/hooks.py",
-    "studies/faults/runs.py",
-    "studies/faults/study.py",
-    "studies/fil/link.py",  # tests/studies/fil/test_driver.py and test_verdict.py
-    "studies/fil/loopback.py",
-    "studies/fil/record.py",
-    "studies/fil/wire.py",  # tests/studies/fil/test_codec.py
-    "studies/identify/figures.py",  # tests/app/test_identify_cli.py (fit --figure)
-    "studies/identify/study.py",  # tests/studies/identify (its excite, noisy_log, differentiated_fit)
-    "studies/mujoco_bench.py",
-    "studies/mujoco_study.py",
-    "studies/traction_study.py",
-    "view/_plotting.py",  # tests/view/test_plots.py
-    "view/render.py",  # tests/view/test_animate.py
-    "world/actuators.py",
-    "world/estimation.py",  # tests/studies/test_estimation_study.py
-    "world/plant/dynamics.py",  # tests/world/plant/test_scalar.py, through Plant
 }
 
 
