@@ -20,13 +20,6 @@ TESTED_ELSEWHERE = {
     "core/_typing.py",
 }
 
-# Modules with no test file of their own yet, each with where it is tested today. The list
-# may only shrink: a module here that gains its mirrored file fails the second test below
-# until it is taken off.
-NOT_YET_MIRRORED = {
-    "core/numpy_law.py",  # tests/core/test_numpy_step.py
-}
-
 
 def mirrored_test(module: Path, package: Path, tests: Path) -> Path:
     """The test file of `module` (a path under `package`): same folders, `test_` prefix."""
@@ -48,16 +41,15 @@ def unmirrored(package: Path, tests: Path, allowed: set[str]) -> list[str]:
 
 
 def test_every_module_has_its_test_file_at_the_mirrored_path() -> None:
-    missing = unmirrored(PACKAGE, TESTS, TESTED_ELSEWHERE | NOT_YET_MIRRORED)
+    missing = unmirrored(PACKAGE, TESTS, TESTED_ELSEWHERE)
     assert missing == [], f"modules without tests/<path>/test_<name>.py: {missing}"
 
 
-def test_the_lists_name_existing_modules_and_the_backlog_only_shrinks() -> None:
+def test_the_exceptions_name_existing_modules_without_a_mirrored_file() -> None:
     modules = {m.relative_to(PACKAGE).as_posix() for m in PACKAGE.rglob("*.py")}
-    assert TESTED_ELSEWHERE.isdisjoint(NOT_YET_MIRRORED)
-    assert (TESTED_ELSEWHERE | NOT_YET_MIRRORED) <= modules
-    split_out = sorted(m for m in NOT_YET_MIRRORED if mirrored_test(PACKAGE / m, PACKAGE, TESTS).is_file())
-    assert split_out == [], f"these now have their mirrored test file, take them off NOT_YET_MIRRORED: {split_out}"
+    assert TESTED_ELSEWHERE <= modules
+    mirrored = sorted(m for m in TESTED_ELSEWHERE if mirrored_test(PACKAGE / m, PACKAGE, TESTS).is_file())
+    assert mirrored == [], f"these have their mirrored test file now, take them off TESTED_ELSEWHERE: {mirrored}"
 
 
 def test_the_check_sees_a_module_without_its_test_file(tmp_path: Path) -> None:
