@@ -42,6 +42,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from .checks import nonnegative, positive
 from .plant import DelayLine, PlantParams, Vec3, velocity_from_wheel_speeds
 
 __all__ = [
@@ -102,20 +103,6 @@ class _Measures:
 
     def __call__(self, t: float, plant: Any) -> Measurement:
         return self.measure(t, plant)
-
-
-def _positive(name: str, value: float) -> float:
-    v = float(value)
-    if not (v > 0.0 and math.isfinite(v)):
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
-    return v
-
-
-def _nonnegative(name: str, value: float) -> float:
-    v = float(value)
-    if not (v >= 0.0 and math.isfinite(v)):
-        raise ValueError(f"{name} must be >= 0 and finite, got {value!r}")
-    return v
 
 
 class TrueState(_Measures):
@@ -236,7 +223,7 @@ class Gyro(_Clocked):
         if not math.isfinite(bias):
             raise ValueError(f"bias must be finite, got {bias!r}")
         self.bias = float(bias)
-        self.noise_density = _nonnegative("noise_density", noise_density)
+        self.noise_density = nonnegative("noise_density", noise_density)
         self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self._heading = np.zeros(0)
         self._rate_prev = np.zeros(0)
@@ -283,8 +270,8 @@ class EncoderOdometry(_Clocked, _Measures):
         if position not in ("odometry", "true"):
             raise ValueError(f"position must be 'odometry' or 'true', got {position!r}")
         geo = robot if robot is not None else PlantParams()
-        self.r = _positive("robot.r", geo.r)
-        self.l = _positive("robot.l", geo.l)
+        self.r = positive("robot.r", geo.r)
+        self.l = positive("robot.l", geo.l)
         self.encoders = encoders if encoders is not None else WheelEncoders()
         self.gyro = gyro
         self.position = position
@@ -394,7 +381,7 @@ class RateGyro:
         seed: int | np.random.Generator | None = None,
         row: int = 0,
     ) -> None:
-        self.sigma = _nonnegative("sigma", sigma)
+        self.sigma = nonnegative("sigma", sigma)
         if not (math.isfinite(bias) and math.isfinite(scale)):
             raise ValueError(f"bias and scale must be finite, got {bias!r}, {scale!r}")
         self.bias = float(bias)
@@ -423,9 +410,9 @@ class PoseFixes:
         seed: int | np.random.Generator | None = None,
         row: int = 0,
     ) -> None:
-        self.period = 1.0 / _positive("rate_hz", rate_hz)
-        self.latency = _nonnegative("latency", latency)
-        self.sigma = np.array([_nonnegative("sigma", s) for s in sigma])
+        self.period = 1.0 / positive("rate_hz", rate_hz)
+        self.latency = nonnegative("latency", latency)
+        self.sigma = np.array([nonnegative("sigma", s) for s in sigma])
         if not 0.0 <= dropout <= 1.0:
             raise ValueError(f"dropout must lie in [0, 1], got {dropout!r}")
         self.dropout = float(dropout)

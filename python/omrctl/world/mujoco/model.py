@@ -50,6 +50,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..._omrctl import GRAVITY
+from ..checks import nonnegative, positive
 from ..plant import PHI, PlantParams
 from ..plant.params import RobotConstants
 
@@ -73,20 +74,6 @@ RollerShape = Literal["ellipsoid", "sphere"]
 
 GOLDEN_XML = "omr_paper.xml"
 """File name of the shipped model: :func:`mjcf` of the paper's robot with default options."""
-
-
-def _positive(name: str, value: float) -> float:
-    v = float(value)
-    if not (v > 0.0 and math.isfinite(v)):
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
-    return v
-
-
-def _nonnegative(name: str, value: float) -> float:
-    v = float(value)
-    if not (v >= 0.0 and math.isfinite(v)):
-        raise ValueError(f"{name} must be >= 0 and finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -148,15 +135,15 @@ class ModelOptions:
 
     def __post_init__(self) -> None:
         if self.mu is not None:
-            _positive("mu", self.mu)
-        _nonnegative("motor_lag", self.motor_lag)
-        _nonnegative("gear_friction", self.gear_friction)
-        _nonnegative("armature", self.armature)
+            positive("mu", self.mu)
+        nonnegative("motor_lag", self.motor_lag)
+        nonnegative("gear_friction", self.gear_friction)
+        nonnegative("armature", self.armature)
         if not (math.isfinite(self.slope) and abs(self.slope) < math.pi / 2):
             raise ValueError(f"slope must be finite and within (-pi/2, pi/2), got {self.slope!r}")
         if not math.isfinite(self.slope_direction):
             raise ValueError(f"slope_direction must be finite, got {self.slope_direction!r}")
-        _nonnegative("payload_mass", self.payload_mass)
+        nonnegative("payload_mass", self.payload_mass)
         off = tuple(float(v) for v in self.payload_offset)
         if len(off) != 3 or not all(math.isfinite(v) for v in off):
             raise ValueError(f"payload_offset must be 3 finite numbers, got {self.payload_offset!r}")
@@ -166,19 +153,19 @@ class ModelOptions:
         if self.roller_shape not in ("ellipsoid", "sphere"):
             raise ValueError(f"roller_shape must be 'ellipsoid' or 'sphere', got {self.roller_shape!r}")
         if self.roller_radius is not None:
-            _positive("roller_radius", self.roller_radius)
-        _positive("wheel_mass", self.wheel_mass)
-        _positive("roller_mass", self.roller_mass)
+            positive("roller_radius", self.roller_radius)
+        positive("wheel_mass", self.wheel_mass)
+        positive("roller_mass", self.roller_mass)
         if self.rollers * self.roller_mass >= self.wheel_mass:
             raise ValueError(
                 f"roller_mass: {self.rollers} rollers of {self.roller_mass} kg leave no mass "
                 f"for the hub of a {self.wheel_mass} kg wheel (wheel_mass)"
             )
         if self.com_height is not None:
-            _positive("com_height", self.com_height)
-        _positive("timestep", self.timestep)
-        _positive("impratio", self.impratio)
-        _positive("contact_timeconst", self.contact_timeconst)
+            positive("com_height", self.com_height)
+        positive("timestep", self.timestep)
+        positive("impratio", self.impratio)
+        positive("contact_timeconst", self.contact_timeconst)
         if self.contact_timeconst < 2.0 * self.timestep:
             raise ValueError(
                 f"contact_timeconst = {self.contact_timeconst} s must be at least twice "
@@ -224,8 +211,8 @@ def roller_geometry(
     makes ``h(pi/N) = r`` gives h >= r.  Between them, bisection finds the A whose
     largest deviations above and below r are equal.  ``shape="sphere"`` keeps A = B.
     """
-    _positive("r", r)
-    b = 0.4 * r if roller_radius is None else _positive("roller_radius", roller_radius)
+    positive("r", r)
+    b = 0.4 * r if roller_radius is None else positive("roller_radius", roller_radius)
     if b >= r:
         raise ValueError(f"roller_radius must be smaller than the wheel radius r = {r}, got {b}")
     d = r - b
@@ -279,17 +266,17 @@ class MassProperties:
 
 
 def _robot_floats(robot: RobotConstants) -> tuple[float, float, float, float, list[float], list[float]]:
-    m = _positive("m", robot.m)
-    j = _positive("J", robot.J)
-    r = _positive("r", robot.r)
-    l = _positive("l", robot.l)
+    m = positive("m", robot.m)
+    j = positive("J", robot.J)
+    r = positive("r", robot.r)
+    l = positive("l", robot.l)
     a = [float(v) for v in robot.a]
     b = [float(v) for v in robot.b]
     for name, vals in (("a", a), ("b", b)):
         if len(vals) != 3:
             raise ValueError(f"{name} must have 3 entries (one per wheel), got {len(vals)}")
         for i, v in enumerate(vals):
-            _positive(f"{name}[{i}]", v)
+            positive(f"{name}[{i}]", v)
     return m, j, r, l, a, b
 
 
@@ -409,7 +396,7 @@ def floor_mu(robot: RobotConstants, options: ModelOptions = ModelOptions()) -> f
     if options.mu is not None:
         return options.mu
     mu = float(getattr(robot, "mu", math.inf))
-    return DEFAULT_FLOOR_MU if mu == math.inf else _positive("robot mu", mu)
+    return DEFAULT_FLOOR_MU if mu == math.inf else positive("robot mu", mu)
 
 
 def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptions()) -> str:
