@@ -98,3 +98,24 @@ def test_freeze_above_a_ratio_never_reached_is_the_free_run() -> None:
     assert free.theta_norm[1000, 1] > free.theta_norm[0, 1] + 0.1  # the free run adapts
     wrapped = FreezeAbove(omrctl.Controller(params), threshold=0.5)
     assert wrapped.params == params and wrapped.snapshot() == omrctl.Controller(params).snapshot()
+
+
+def test_freeze_above_zero_keeps_the_estimates_and_nothing_else() -> None:
+    """Above the threshold on every step, the estimates stay where they started while the
+    rest of the state (the model ŝ, the clock, the step count) moves on: the freeze acts,
+    and only on ϑ̂."""
+    params = omrctl.Params.recommended(1)
+    start = omrctl.Controller(params).snapshot().to_dict()
+    frozen = FreezeAbove(omrctl.Controller(params), threshold=0.0)
+    free = omrctl.Controller(params)
+    xi_d = np.array([0.01, 0.0, 0.0])  # small enough that the adaptation is not held by saturation
+    for k in range(200):
+        t = k * 1e-3
+        for c in (frozen, free):
+            c.step(t, np.zeros(3), np.zeros(3), xi_d, np.zeros(3), np.zeros(3))
+    f, g = frozen.snapshot().to_dict(), free.snapshot().to_dict()
+    for key in ("theta_a_hat", "theta_b_hat"):
+        assert np.array_equal(f[key], start[key])
+        assert not np.array_equal(g[key], start[key])  # the free controller adapted
+    assert f["steps"] == g["steps"] == 200 and f["t_prev"] == g["t_prev"]
+    assert not np.array_equal(f["s_hat"], start["s_hat"])

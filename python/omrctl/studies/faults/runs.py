@@ -77,6 +77,7 @@ class FreezeAbove:
             d = self.inner.snapshot().to_dict()
             b = before.to_dict()
             d["theta_a_hat"], d["theta_b_hat"] = b["theta_a_hat"], b["theta_b_hat"]
+            del d["checksum"]  # an edited state: its old checksum no longer matches, by design
             self.inner.restore(Snapshot.from_dict(d))
         return out
 
