@@ -4,6 +4,7 @@ command line (scripts/faults.py); the whole study, shortened, is marked slow."""
 from __future__ import annotations
 
 import importlib
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -74,6 +75,20 @@ def test_the_command_line_prints_the_lines_and_fails_on_a_failure(
     assert f"wrote {tmp_path}/fault_*.png" in out and out.endswith("FAILED:\n  - paper push: not finite\n")
     main([], default_out=tmp_path)
     assert calls[-1][0] == tmp_path
+
+
+@pytest.mark.parametrize(("duration", "t_fault"), [(5.0, 10.0), (10.0, 10.0), (30.0, 0.0), (math.inf, 10.0)])
+def test_a_fault_time_outside_the_run_is_refused_before_any_run(
+    duration: float, t_fault: float, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A fault at or after the run's end (or at its start) has no 'after': the study names
+    both settings instead of failing on an empty slice, and it runs nothing first."""
+    monkeypatch.setattr(study_module, "run", lambda *a, **k: pytest.fail("a run started"))
+    with pytest.raises(ValueError, match=r"t_fault = .* must lie inside the run, 0 < t_fault < duration"):
+        study(None, duration=duration, t_fault=t_fault)
+    with pytest.raises(SystemExit) as exc:
+        main(["--duration", str(duration), "--t-fault", str(t_fault)])
+    assert exc.value.code == 2 and "--t-fault/--duration: t_fault = " in capsys.readouterr().err
 
 
 @pytest.mark.slow

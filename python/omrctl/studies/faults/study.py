@@ -19,6 +19,7 @@ does not recover is reported (a finding about the law, not a failure).
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from collections.abc import Callable
 from functools import partial
@@ -105,7 +106,12 @@ def _failures(preset: str, summaries: dict[str, dict[str, Any]]) -> list[str]:
 
 def study(out: Path | None, *, duration: float = 30.0, t_fault: float = 10.0) -> tuple[list[str], list[str]]:
     """Runs the study (figures into ``out`` unless None); returns the printed lines and
-    the failures."""
+    the failures.  The fault time must lie inside the run (a ``ValueError`` says so)."""
+    if not (math.isfinite(duration) and 0.0 < t_fault < duration):
+        raise ValueError(
+            f"t_fault = {t_fault:g} s must lie inside the run, 0 < t_fault < duration = {duration:g} s "
+            "(set a shorter t_fault for a short run)"
+        )
     wall0 = time.perf_counter()
     nominals: dict[str, Trace] = {}
     traces: dict[str, dict[str, Trace]] = {}
@@ -156,7 +162,10 @@ def main(argv: list[str] | None = None, *, default_out: Path | None = None) -> i
     ap.add_argument("--duration", type=float, default=30.0)
     ap.add_argument("--t-fault", type=float, default=10.0)
     args = ap.parse_args(argv)
-    lines, failures = study(args.out, duration=args.duration, t_fault=args.t_fault)
+    try:
+        lines, failures = study(args.out, duration=args.duration, t_fault=args.t_fault)
+    except ValueError as exc:
+        ap.error(f"--t-fault/--duration: {exc}")
     print("\n".join(lines))
     if args.out is not None:
         print(f"\nwrote {args.out}/fault_*.png")
