@@ -58,4 +58,5 @@ def test_the_plots_of_what_did_not_run_are_left_out(tiny_evaluation: Evaluation,
     assert plot_rate_sweep(without_group(ev, "sweep"), tmp_path / "c.png", DPI) is None
     assert plot_push_sweep(without_group(ev, "push"), tmp_path / "d.png", DPI) is None
     assert plot_traces(ev, tmp_path / "e.png", "figure8", "exact", DPI) is None
+    assert plot_traces(ev, tmp_path / "f.png", "circle1", "mc", DPI) is None  # ran, but kept no trace
     assert list(tmp_path.iterdir()) == []

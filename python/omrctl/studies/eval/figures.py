@@ -218,11 +218,12 @@ def plot_traces(
     ev: Evaluation, path: Path, scenario: str, condition: str, dpi: int, window: tuple[float, float] | None = None
 ) -> Path | None:
     """Run 0 of every controller: e_1(t) and ±ρ_1(t), one panel per controller, with the
-    switch ϱ(t) (grey, right axis) for the core variants."""
+    switch ϱ(t) (grey, right axis) for the core variants.  None if the job did not run
+    or kept no trace."""
     jr = ev.main(scenario, condition)
-    if jr is None:
+    keys = [] if jr is None else [k for k in jr.runs if jr.runs[k].trace is not None]
+    if jr is None or not keys:
         return None
-    keys = [k for k in jr.runs if jr.runs[k].trace is not None]
     ncol = 3
     nrow = math.ceil(len(keys) / ncol)
     fig = _figure(12.0, 2.6 * nrow)
