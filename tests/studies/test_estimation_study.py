@@ -63,3 +63,12 @@ def test_output_lag_ablation() -> None:
     on, off = _run("fixes"), _run("fixes", output_tau=0.0)
     assert on["tail_chatter"] < 0.75 * off["tail_chatter"]
     assert max(on["tail_max_e"][:2]) < 0.75 * max(off["tail_max_e"][:2])
+
+
+def test_the_traction_limit_keeps_the_dead_reckoning_inside_the_funnel() -> None:
+    """Without pose fixes, the preset without a traction limit spins its wheels at the
+    start and the dead reckoning drifts out of the funnel; with the floor's μ in the model
+    the limit prevents the spin and the same estimator holds it (docs/estimator.md §7.6)."""
+    on, off = _run("none", grip=True), _run("none")
+    assert on["held"] and max(abs(x) for x in on["tail_max_e"][:2]) < 0.005
+    assert not off["held"] and max(abs(x) for x in off["tail_max_e"][:2]) > 0.05

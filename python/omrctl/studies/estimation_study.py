@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,7 @@ from ..core.defaults import RUN_SECONDS
 from ..loop import simulate
 from ..world.estimation import EstimatedState, LastVoltage
 from ..world.mujoco import MujocoPlant
+from ..world.mujoco.model import DEFAULT_FLOOR_MU
 from ..world.plant import PlantParams
 from ..world.references import Circle, FigureEight, LineWithHeading
 from ..world.sensors import EncoderCounts, PoseFixes, RateGyro, as_noise_model
@@ -82,13 +84,17 @@ def run(
     seed: int = 0,
     controller: str = "recommended",
     reference: Any = None,
+    grip: bool = False,
     **changes: Any,
 ) -> dict[str, Any]:
     """One closed-loop MuJoCo run; ``sensing`` is ``"true"``, ``"fixes"`` or ``"none"``
     (the estimator with or without pose fixes); ``controller`` ``"recommended"`` or
     ``"paper"`` (Case ``case``) or ``"pid"`` (the tuned PID baseline); ``changes`` go to
-    the EstimatorParams."""
-    model = RobotModel.paper()
+    the EstimatorParams.  ``grip``: the controller's model has the floor's μ
+    (:data:`~omrctl.world.mujoco.model.DEFAULT_FLOOR_MU`), so the recommended preset has
+    its traction limit and the start-of-run wheel spin does not happen; else Section 4's
+    robot as printed (μ = ∞, no limit)."""
+    model = RobotModel.paper().replace(mu=DEFAULT_FLOOR_MU) if grip else RobotModel.paper()
     bank = MujocoPlant(_robot(draw))
     single = bank.single()
     plant: Any = Event(single, event[0], event[1], event[2]) if event else LastVoltage(single)
@@ -132,7 +138,8 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=RUN_SECONDS)
     ap.add_argument("--mc", type=int, default=4, help="Monte Carlo robots per case")
-    ap.add_argument("--only", default="", help="comma list of sections")
+    sections = "nominal, controllers, scenarios, mc, events, ablations, grip"
+    ap.add_argument("--only", default="", help=f"comma list of sections ({sections})")
     args = ap.parse_args(argv)
     only = set(args.only.split(",")) if args.only else None
 
@@ -181,7 +188,37 @@ def main(argv: list[str] | None = None) -> None:
         for name, ch in ablations.items():
             show(f"ablation {name}, fixes", run(1, "fixes", 10.0, **ch))
             show(f"ablation {name}, no fixes", run(1, "none", 10.0, **ch))
+    if only is None or "grip" in only:
+        _grip(args.seconds, args.mc, show)
     print(f"wall {time.perf_counter() - t0:.0f} s", flush=True)
+
+
+LOW_NOISE: dict[str, Any] = {"accel_noise": 0.02, "output_tau": 1.0}
+"""The process-noise variant of the ``grip`` section (docs/estimator.md §7.6)."""
+
+
+def _grip(seconds: float, mc: int, show: Callable[[str, dict[str, Any]], None]) -> None:
+    """The ``grip`` section: the recommended preset with the traction limit (the model's μ
+    the floor's), at the default process noise and at :data:`LOW_NOISE`, nominal and over
+    ``mc`` ±30 % robots per case (the same draws for both)."""
+    variants: tuple[tuple[str, dict[str, Any]], ...] = (("default noise", {}), ("low noise", LOW_NOISE))
+    for name, ch in variants:
+        for case in (1, 2):
+            for sensing in ("true", "fixes", "none"):
+                if sensing == "true" and ch:
+                    continue
+                show(f"grip, {name}, case {case}, {sensing}", run(case, sensing, seconds, grip=True, **ch))
+        if name == "low noise":
+            show(f"grip, {name}, paper case 2, fixes", run(2, "fixes", seconds, controller="paper", **ch))
+        rng = np.random.default_rng(2026)
+        for case in (1, 2):
+            held = 0
+            for k in range(mc):
+                draw = rng.uniform(0.7, 1.3, 5)
+                r = run(case, "fixes", seconds, draw=draw, seed=10 + k, grip=True, **ch)
+                held += r["held"]
+                show(f"grip, {name}, case {case}, MC {k}", r)
+            print(f"grip, {name}, case {case}: funnel held in {held}/{mc} Monte Carlo runs", flush=True)
 
 
 if __name__ == "__main__":
