@@ -15,6 +15,7 @@ import pytest
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
 import omrctl
+from omrctl.core.robots import size_axis
 from omrctl.world.mujoco.model import ModelOptions, engine_variants
 
 study = importlib.import_module("omrctl.studies.traction_study")
@@ -28,16 +29,9 @@ def test_one_run_measures_the_funnel_and_the_slip() -> None:
     assert r["funnel_held"] is True and 0.0 < r["max_ratio"] < 1.0
     assert r["max_slip"] >= r["max_slip_after_1s"] >= 0.0 and 0.0 <= r["limited_share"] <= 1.0
     assert 0.0 <= r["slip_time"] <= 1.2 and r["energy"] > 0.0
-
-
-def test_the_size_axis_has_motors_like_section_4s() -> None:
-    axis = study.size_axis()
-    assert list(axis) == ["2.5 kg", "compact 10 kg", "60 kg", "Section 4 + 30 kg"]
-    for name, robot in axis.items():
-        assert robot.mu == 1.0, name
-        if name != "Section 4 + 30 kg":
-            np.testing.assert_allclose(robot.b, 0.05 * np.asarray(robot.a))
-    assert (axis["60 kg"].m, axis["Section 4 + 30 kg"].m) == (60.0, 40.0)
+    # the plant's own figures (MujocoPlant.slip_time, max_slip_late), not a second count
+    lost = study.run_one(omrctl.Params.recommended(1, robot).replace(f_max=math.inf), robot, ModelOptions(), 1.2)
+    assert lost["slip_time"] > 0.5 and lost["max_slip"] > 1.0 > r["max_slip"]
 
 
 def test_the_study_runs_every_variant_and_size_in_both_cases(
@@ -62,6 +56,6 @@ def test_the_study_runs_every_variant_and_size_in_both_cases(
     assert len(capsys.readouterr().out.splitlines()) == len(rows)  # one JSON line per run
     seen.clear()
     assert study.main(["--sizes", "--seconds", "2"]) == 0
-    robots = study.size_axis()
-    assert [s[0] for s in seen[:2]] == [omrctl.Params.recommended(c, robots["2.5 kg"]) for c in (1, 2)]
-    assert [s[1].m for s in seen] == [2.5, 2.5, 10.0, 10.0, 60.0, 60.0, 40.0, 40.0]
+    robots = size_axis()
+    assert [s[0] for s in seen[:2]] == [omrctl.Params.recommended(c, robots["2.5 kg, equal"]) for c in (1, 2)]
+    assert [s[1] for s in seen] == [r for r in robots.values() for _ in (1, 2)]

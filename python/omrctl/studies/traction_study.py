@@ -18,6 +18,7 @@ import numpy as np
 
 from .._omrctl import Controller, Params, RobotModel
 from ..core.defaults import PAPER_XI0, RUN_SECONDS
+from ..core.robots import size_axis
 from ..loop import simulate
 from ..world.mujoco.model import ModelOptions, engine_variants
 from ..world.mujoco.plant import MujocoPlant
@@ -26,45 +27,28 @@ XI0 = PAPER_XI0
 
 
 def run_one(params: Params, robot: RobotModel, options: ModelOptions, seconds: float) -> dict[str, Any]:
-    """One 1 kHz run from the paper's start: funnel, tail, IAE, energy and slip figures
-    (largest slip; largest after t = 1 s; seconds with some wheel slipping > 0.05 m/s)."""
-    plant = MujocoPlant(robot, options=options).single(record_slip=True)
-    res = simulate(Controller(params), plant=plant, xi0=XI0, duration=seconds, progress=False)
+    """One 1 kHz run from the paper's start: funnel, tail, IAE, energy and the slip figures
+    the MuJoCo plant tracks (:attr:`MujocoPlant.max_slip`, ``max_slip_late`` after the first
+    second, ``slip_time`` with some wheel slipping by more than 10 % of its rim speed)."""
+    bank = MujocoPlant(robot, options=options, track_slip=True)
+    res = simulate(Controller(params), plant=bank.single(), xi0=XI0, duration=seconds, progress=False)
     m = res.metrics
-    slip = np.abs(np.asarray(plant.slips)).max(axis=1)
-    late = slip[int(1.0 * res.rate_hz) :]
     return {
         "funnel_held": bool(m.funnel_held),
         "max_ratio": float(max(m.max_ratio)),
         "tail": float(max(m.tail_max_abs_e)),
         "iae": float(sum(m.iae)),
         "energy": float(m.control_energy),
-        "max_slip": float(slip.max()),
-        "max_slip_after_1s": float(late.max()) if late.size else 0.0,
-        "slip_time": float((slip > 0.05).sum() / res.rate_hz),
+        "max_slip": float(bank.max_slip[0]),
+        "max_slip_after_1s": float(bank.max_slip_late[0]),
+        "slip_time": float(bank.slip_time[0]),
         "limited_share": float(np.mean(res.traction_limited)),
     }
 
 
-def size_axis() -> dict[str, RobotModel]:
-    """The robot-size axis with unequal motors, as ``tests/traction.rs`` states it (motor
-    constants: b_i = 0.05 a_i, as Section 4's motors), on a floor of mu = 1."""
-    p = RobotModel.paper().replace(mu=1.0)
-
-    def robot(m: float, j: float, r: float, l: float, a: tuple[float, float, float]) -> RobotModel:
-        return p.replace(m=m, J=j, r=r, l=l, a=np.asarray(a), b=0.05 * np.asarray(a))
-
-    return {
-        "2.5 kg": robot(2.5, 0.02, 0.03, 0.12, (0.04, 0.05, 0.06)),
-        "compact 10 kg": robot(10.0, 0.15, 0.05, 0.2, (0.2, 0.3, 0.4)),
-        "60 kg": robot(60.0, 4.0, 0.1, 0.45, (1.2, 1.5, 1.8)),
-        "Section 4 + 30 kg": p.replace(m=40.0, J=0.85),
-    }
-
-
 def sizes(seconds: float) -> list[dict[str, Any]]:
-    """The recommended preset on each robot of :func:`size_axis`, on MuJoCo with its own
-    constants and floor (mu = 1), both cases."""
+    """The recommended preset on each robot of :func:`omrctl.core.robots.size_axis`, on
+    MuJoCo with its own constants and floor (mu = 1), both cases."""
     rows = []
     for name, robot in size_axis().items():
         for case in (1, 2):

@@ -28,6 +28,7 @@ import numpy.typing as npt
 
 from ..plant import PHI, PlantParams, wheel_speeds
 from .model import ModelOptions, RobotConstants, mass_properties, mjcf
+from .slip import SlipTracker
 
 __all__ = ["MujocoPlant", "SingleRobot"]
 
@@ -123,7 +124,8 @@ class MujocoPlant:
             to (N, 3) [N, N, N m].
         record_every: if set, keep the generalised positions of every row every
             ``record_every`` seconds (for :func:`omrctl.view.render.render_clip`).
-        track_slip: keep :attr:`max_slip` after every :meth:`advance`.
+        track_slip: keep :attr:`max_slip`, :attr:`max_slip_late` and :attr:`slip_time`
+            after every :meth:`advance`.
 
     Attributes:
         n: number of rows.
@@ -132,6 +134,9 @@ class MujocoPlant:
         options: the engine options of each row.
         max_slip: with ``track_slip``, the largest ``|slip()|`` over the wheels and the
             samples since :meth:`reset`, per row (N,) [m/s] (a dead row keeps its last).
+        max_slip_late, slip_time: with ``track_slip``, the largest slip after the first
+            second and the time with some wheel slipping (:mod:`omrctl.world.mujoco.slip`),
+            sampled at the end of every :meth:`advance`.
     """
 
     def __init__(
@@ -166,7 +171,7 @@ class MujocoPlant:
         self.disturbance = disturbance
         self.record_every = record_every
         self.track_slip = bool(track_slip)
-        self.max_slip: FloatArray = np.zeros(self.n)
+        self._slips = SlipTracker(self.n)
         cache: dict[tuple[object, ...], _Layout] = {}
         self._rows: list[_Layout] = []
         for p, o in zip(plist, olist, strict=True):
@@ -240,7 +245,7 @@ class MujocoPlant:
         self.recorded_t = []
         self.recorded_qpos = [[] for _ in range(self.n)]
         self._next_record = self.t
-        self.max_slip = np.zeros(self.n)
+        self._slips.reset(self.t)
         self._record()
 
     def _place(self, i: int, xi: FloatArray, xd: FloatArray) -> None:
@@ -312,8 +317,30 @@ class MujocoPlant:
             new_xi[i], new_xd[i] = self._read(i, float(self._xi[i, 2]))
         self._xi, self._xi_dot = new_xi, new_xd
         if self.track_slip:
-            np.fmax(self.max_slip, np.abs(self.slip()).max(axis=1), out=self.max_slip)
+            self._track_slip(dt)
         self._record()
+
+    def _track_slip(self, dt: float) -> None:
+        """Updates the slip figures of every row after a step of dt."""
+        omega = self.wheel_speeds()
+        self._slips.update(self.t, dt, self._slip(omega), omega * self._r[:, None])
+
+    @property
+    def max_slip(self) -> FloatArray:
+        """With ``track_slip``: the largest ``|slip()|`` over the wheels and the samples since
+        :meth:`reset`, per row (N,) [m/s] (:class:`omrctl.world.mujoco.slip.SlipTracker`)."""
+        return self._slips.max_slip
+
+    @property
+    def max_slip_late(self) -> FloatArray:
+        """With ``track_slip``: the same after the first ``SLIP_SETTLE`` = 1 s (N,) [m/s]."""
+        return self._slips.max_slip_late
+
+    @property
+    def slip_time(self) -> FloatArray:
+        """With ``track_slip``: the time with some wheel slipping by more than 10 % of its rim
+        speed (and more than the contacts' creep), per row (N,) [s]."""
+        return self._slips.slip_time
 
     def _advance_disturbed(self, alive: list[int], steps: list[int], dt: float) -> None:
         """Physics step by physics step, d(t) re-evaluated at the start of each."""
@@ -361,8 +388,11 @@ class MujocoPlant:
     def slip(self) -> FloatArray:
         """Slip speed of each wheel (N, 3) [m/s]: rim speed ``r omega_i`` minus the speed
         of the wheel centre along its rolling direction, ``(H(theta) xi_dot)_i`` (5)."""
+        return self._slip(self.wheel_speeds())
+
+    def _slip(self, omega: FloatArray) -> FloatArray:
+        """:meth:`slip` from the wheel speeds omega (N, 3)."""
         out = np.empty((self.n, 3))
-        omega = self.wheel_speeds()
         for i in range(self.n):
             kin = wheel_speeds(float(self._xi[i, 2]), self._xi_dot[i], float(self._r[i]), float(self._l[i]))
             out[i] = self._r[i] * (omega[i] - np.asarray(kin))
