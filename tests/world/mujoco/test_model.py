@@ -165,6 +165,29 @@ def test_payload_adds_its_mass() -> None:
     assert full[5, 5] == pytest.approx(0.5 + 2.0 * 0.1**2 + 0.4 * 2.0 * 0.05**2, rel=1e-9)
 
 
+def test_slope_and_payload_come_from_plant_11s_description() -> None:
+    from omrctl.world.plant import Payload, PlantOptions, Slope, WheelFriction
+
+    base = ModelOptions(mu=0.5)
+    slope = ModelOptions.from_plant(PlantOptions(slope=Slope(angle=math.radians(3.0), direction=0.5)), base)
+    assert (slope.slope, slope.slope_direction, slope.mu, slope.payload_mass) == (math.radians(3.0), 0.5, 0.5, 0.0)
+    payload = ModelOptions.from_plant(PlantOptions(payload=Payload(mass=4.0, offset=(0.1, -0.05), inertia=0.02)))
+    assert (payload.payload_mass, payload.payload_offset, payload.payload_inertia) == (4.0, (0.1, -0.05, 0.1), 0.02)
+    assert payload.slope == 0.0 and ModelOptions.from_plant(PlantOptions()) == ModelOptions()
+    with pytest.raises(ValueError, match="gear_friction"):
+        ModelOptions.from_plant(PlantOptions(friction=WheelFriction()))
+    with pytest.raises(ValueError, match="h_scale"):
+        ModelOptions.from_plant(PlantOptions(h_scale=2.0))
+    with pytest.raises(ValueError, match="gravity"):
+        ModelOptions.from_plant(PlantOptions(slope=Slope(g=9.0)))
+    with pytest.raises(ValueError, match="payload_inertia"):
+        ModelOptions(payload_inertia=-1.0)
+    mj = _mujoco()
+    full = _mass_matrix(mj, mj.MjModel.from_xml_string(mjcf(options=payload)))
+    np.testing.assert_allclose(np.diag(full)[:3], 14.0, rtol=1e-12)
+    assert full[5, 5] == pytest.approx(0.5 + 4.0 * (0.1**2 + 0.05**2) + 0.02, rel=1e-9)  # its own inertia counts
+
+
 def test_wheels_sit_at_phi_with_their_axes_pointing_inwards() -> None:
     mj = _mujoco()
     model = mj.MjModel.from_xml_string(mjcf())

@@ -51,7 +51,7 @@ import numpy.typing as npt
 
 from ..._omrctl import GRAVITY
 from ..checks import nonnegative, positive
-from ..plant import PHI, PlantParams
+from ..plant import PHI, PlantOptions, PlantParams
 from ..plant.params import RobotConstants
 
 __all__ = [
@@ -113,6 +113,8 @@ class ModelOptions:
             critically damped) [s]; at least twice ``timestep``.  MuJoCo's default
             0.02 s lets the rollers sink about 1 mm and costs 14 % of the wheels'
             steady speed in rolling resistance (docs/mujoco.md).
+        payload_inertia: the payload's moment of inertia about its centre [kg m^2] (each
+            principal axis); None for a solid sphere of 5 cm radius.
     """
 
     mu: float | None = None
@@ -132,6 +134,7 @@ class ModelOptions:
     timestep: float = 5e-4
     impratio: float = 10.0
     contact_timeconst: float = 0.002
+    payload_inertia: float | None = None
 
     def __post_init__(self) -> None:
         if self.mu is not None:
@@ -166,11 +169,41 @@ class ModelOptions:
         positive("timestep", self.timestep)
         positive("impratio", self.impratio)
         positive("contact_timeconst", self.contact_timeconst)
+        if self.payload_inertia is not None:
+            nonnegative("payload_inertia", self.payload_inertia)
         if self.contact_timeconst < 2.0 * self.timestep:
             raise ValueError(
                 f"contact_timeconst = {self.contact_timeconst} s must be at least twice "
                 f"timestep = {self.timestep} s (MuJoCo cannot resolve a faster contact)"
             )
+
+    @classmethod
+    def from_plant(
+        cls, plant: PlantOptions, base: ModelOptions | None = None, payload_height: float = 0.1
+    ) -> ModelOptions:
+        """``base`` (default: the defaults) with the slope and the payload of plant (11)'s
+        ``plant`` options, so that one description drives both engines: the slope's angle
+        and direction, the payload's mass, its (x, y) offset at ``payload_height`` [m] above
+        the floor and its moment of inertia.  The plant's rim friction and h scale have no
+        counterpart on the engine (its gear friction and its own dynamics are other
+        options): a ``plant`` that sets them raises ValueError."""
+        if plant.friction is not None and plant.friction.active:
+            raise ValueError("plant.friction: the engine's gear friction is ModelOptions.gear_friction")
+        if plant.h_scale != 1.0:
+            raise ValueError(f"plant.h_scale = {plant.h_scale}: the engine has no h to scale")
+        kw: dict[str, object] = {}
+        if plant.slope is not None and plant.slope.active:
+            if plant.slope.g != GRAVITY:
+                raise ValueError(f"plant.slope.g = {plant.slope.g}: the engine's gravity is {GRAVITY}")
+            kw.update(slope=plant.slope.angle, slope_direction=plant.slope.direction)
+        if plant.payload is not None and plant.payload.active:
+            pl = plant.payload
+            kw.update(
+                payload_mass=pl.mass,
+                payload_offset=(pl.offset[0], pl.offset[1], payload_height),
+                payload_inertia=pl.inertia,
+            )
+        return replace(base if base is not None else cls(), **kw)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -456,7 +489,7 @@ def mjcf(robot: RobotConstants | None = None, options: ModelOptions = ModelOptio
     if options.payload_mass > 0.0:
         px, py, pz = options.payload_offset
         rad = 0.05
-        ip = 0.4 * options.payload_mass * rad * rad
+        ip = 0.4 * options.payload_mass * rad * rad if options.payload_inertia is None else options.payload_inertia
         w.open(f'<body name="payload" pos="{_v(px, py, pz - r)}">')
         w.add(f'<inertial pos="0 0 0" mass="{_f(options.payload_mass)}" diaginertia="{_v(ip, ip, ip)}"/>')
         w.add(f'<geom type="sphere" size="{_f(rad)}" material="payload" contype="0" conaffinity="0" mass="0"/>')
