@@ -71,12 +71,19 @@ def test_mujoco_jobs_are_built_only_when_asked_and_skipped_with_a_note(
     without = build_jobs(cfg, 10.0, 20.0, mujoco=False)
     assert [j for j in with_mj if j.group == "mujoco"]
     assert not [j for j in without if j.group == "mujoco"]
-    assert len(with_mj) - len(without) == len(cfg.mujoco_scenarios) * len(cfg.mujoco_conditions)
+    assert len([j for j in with_mj if j.group == "mujoco"]) == len(cfg.mujoco_scenarios) * len(cfg.mujoco_conditions)
+    on_mj = [j for j in with_mj if j.condition.engine == "mujoco"]  # the traction and size axes' too
+    assert len(with_mj) - len(without) == len(on_mj) and not [j for j in without if j.condition.engine == "mujoco"]
     import omrctl.studies.eval.report as report
 
+    import omrctl.studies.eval.traction_report as traction_report
+
     monkeypatch.setattr(report, "mujoco_available", lambda: False)
+    monkeypatch.setattr(traction_report, "mujoco_available", lambda: False)
     ev = replace(tiny_evaluation, config=replace(tiny_evaluation.config, mujoco_scenarios=("circle1",),
-                                                mujoco_conditions=("mj_base",)))
+                                                mujoco_conditions=("mj_base",), traction_scenarios=("circle1",),
+                                                traction_conditions=("tr_mu1_lag0_fr0",)))  # fmt: skip
     out = tmp_path / "EVALUATION.md"
     report.write_report(ev, out)
     assert "## MuJoCo plant\n\nSkipped: the `mujoco` package is not installed" in out.read_text()
+    assert "## Traction on MuJoCo\n\nSkipped: the `mujoco` package is not installed" in out.read_text()

@@ -42,7 +42,7 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
     assert results["command"] == "omrctl evaluate --quick"
     assert results["workers"] >= 1
     groups = {j["group"] for j in results["jobs"]}
-    assert groups == {"main", "sweep", "push", "plant", "lowrate", "mujoco"}
+    assert groups == {"main", "sweep", "push", "plant", "lowrate", "mujoco", "traction", "size"}
     assert "shipped" not in text
     nominal = [j for j in results["jobs"] if j["group"] == "main" and j["condition"] in ("exact", "mc")]
     assert {j["scenario"] for j in nominal} == set(SCENARIOS)
@@ -78,6 +78,12 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
     # every MuJoCo row records its wheel slip (the spin-up at the start slips by metres per second)
     assert all(c["max_slip"]["min"] > 0.0 for c in mj[0]["controllers"].values())
     assert "| target | measured (recommended preset) | verdict |" in text
+    # the traction and size axes in their reduced form: the recommended preset with the model's grip
+    assert "## Traction on MuJoCo" in text and "## Robot size" in text and "every robot of the size axis" in text
+    tr = [j for j in results["jobs"] if j["group"] == "traction"]
+    assert [j["condition"] for j in tr] == list(SuiteConfig.quick().traction_conditions)
+    assert all(j["condition_spec"]["model_mu"] is not None for j in tr)
+    assert all(c["slip_time"] is not None and c["max_slip_late"] is not None for j in tr for c in j["controllers"].values())
 
 
 def test_results_dict_is_json_and_has_every_job_and_controller(tiny_evaluation: Evaluation) -> None:

@@ -36,10 +36,13 @@ class Draws:
     plants: tuple[PlantParams, ...]
 
 
-def draw_runs(scenario: Scenario, n: int, seed: int, spread: float, margin: float = 0.95) -> Draws:
+def draw_runs(
+    scenario: Scenario, n: int, seed: int, spread: float, margin: float = 0.95, base: PlantParams | None = None
+) -> Draws:
     """Initial poses (strictly inside the funnel), estimate seeds and plant constants of
-    runs 0..n-1.  Run i's draws depend only on (seed, i), the reference's start and
-    ``spread``."""
+    runs 0..n-1 (``base``'s constants, Section 4's by default, times the spread).  Run i's
+    draws depend only on (seed, i), the reference's start, ``spread`` and ``base``."""
+    robot = base if base is not None else PlantParams()
     r0 = np.asarray(scenario.reference(0.0)[0], dtype=np.float64)
     rho0 = np.asarray(scenario.funnel.rho_0)
     xi0 = np.empty((n, 3))
@@ -51,7 +54,6 @@ def draw_runs(scenario: Scenario, n: int, seed: int, spread: float, margin: floa
                 break
         xi0[i] = x
     plants = tuple(
-        PlantParams().perturbed(np.random.default_rng([seed, 2, i]), spread=spread) if spread > 0.0 else PlantParams()
-        for i in range(n)
+        robot.perturbed(np.random.default_rng([seed, 2, i]), spread=spread) if spread > 0.0 else robot for i in range(n)
     )
     return Draws(xi0, tuple(seed * 10000 + i for i in range(n)), plants)

@@ -44,6 +44,7 @@ from .spec import (
     plant_conditions,
     push_condition,
 )
+from .traction import traction_jobs
 
 __all__ = [
     "ENGINES",
@@ -99,12 +100,18 @@ def mujoco_available() -> bool:
     return True
 
 
-METRICS = ("completed", "success", *(m for m in RUN_SUMMARIES if m != "held"), "fail_time", "max_slip")
+METRICS = (
+    "completed", "success", *(m for m in RUN_SUMMARIES if m != "held"), "fail_time", "max_slip", "max_slip_late",
+    "slip_time",
+)  # fmt: skip
 """Per-run metric names (booleans as 0/1): ``completed`` and ``success`` (completed and
 inside the funnel at every sample) and ``fail_time`` from the loop, ``max_slip`` the
 largest wheel slip speed [m/s] of the run (MuJoCo: rim speed against the wheel centre's
 speed along its rolling direction, ``MujocoPlant.slip``; NaN on plants without slip),
-the others from :meth:`omrctl.loop.metrics.MetricsAccumulator.summary`."""
+``max_slip_late`` the same after the first second and ``slip_time`` the time with some
+wheel slipping by more than 10 % of its rim speed [s] (``MujocoPlant.max_slip_late``,
+``MujocoPlant.slip_time``; NaN without slip), the others from
+:meth:`omrctl.loop.metrics.MetricsAccumulator.summary`."""
 
 
 @dataclass
@@ -184,13 +191,16 @@ def run_batch(
         )
     s = acc.summary()
     held = s.pop("held") > 0.5
-    slip = getattr(plant, "max_slip", None)
+    slips = {k: getattr(plant, k, None) for k in ("max_slip", "max_slip_late", "slip_time")}
     metrics = {
         "completed": loop.alive.astype(np.float64),
         "success": (loop.alive & held).astype(np.float64),
         **s,
         "fail_time": loop.fail_time.copy(),
-        "max_slip": np.asarray(slip, dtype=np.float64).copy() if slip is not None else np.full(n_rows, np.nan),
+        **{
+            k: np.full(n_rows, np.nan) if v is None else np.asarray(v, dtype=np.float64).copy()
+            for k, v in slips.items()
+        },
     }
     return Batch(
         {k: metrics[k] for k in METRICS}, list(loop.errors), _traces(rec, trace_rows, funnel) if rec is not None else {}
@@ -207,7 +217,7 @@ def _cost(n_steps: int, n_rows: int, rate_hz: float, engine: str = "model") -> f
     return n_steps * (2.5 * n_rows + 150.0 + substeps * (1.0 * n_rows + 80.0))
 
 
-Group = Literal["main", "sweep", "push", "plant", "lowrate", "mujoco"]
+Group = Literal["main", "sweep", "push", "plant", "lowrate", "mujoco", "traction", "size"]
 
 
 @dataclass(frozen=True)
@@ -216,8 +226,8 @@ class Job:
 
     ``group`` is ``"main"`` (the Monte Carlo at the nominal rate), ``"sweep"`` (the rate
     sweep), ``"push"`` (the push-force sweep), ``"plant"`` (the harder plants),
-    ``"lowrate"`` (the ±30 % Monte Carlo at 200 Hz on every scenario) or ``"mujoco"``
-    (the MuJoCo robot).
+    ``"lowrate"`` (the ±30 % Monte Carlo at 200 Hz on every scenario), ``"mujoco"``
+    (the MuJoCo robot), ``"traction"`` or ``"size"`` (:mod:`omrctl.studies.eval.traction`).
     ``pid_omega`` and ``ct_omega`` are the tuned bandwidths of the baselines; ``trace``
     keeps run 0's signals of every controller (for the plots).
     """
@@ -291,7 +301,7 @@ def run_job(job: Job, tick: Callable[[int], None] | None = None) -> JobResult:
     sc = SCENARIOS[job.scenario]
     cond = job.condition
     n = job.n_runs
-    draws = draw_runs(sc, n, job.seed, cond.spread)
+    draws = draw_runs(sc, n, job.seed, cond.spread, base=cond.plant_base())
     specs = [CONTROLLERS[k] for k in job.controllers]
     ordered = [s for s in specs if s.kind == "core"] + [s for s in specs if s.kind != "core"]
     offset = {s.key: i * n for i, s in enumerate(ordered)}
@@ -299,7 +309,8 @@ def run_job(job: Job, tick: Callable[[int], None] | None = None) -> JobResult:
     blocks: list[tuple[Any, slice]] = []
     core = [s for s in ordered if s.kind == "core"]
     if core:
-        params = [s.core_params(sc.case, seed, cond.u_max) for s in core for seed in draws.seeds]
+        model = cond.controller_model()
+        params = [s.core_params(sc.case, seed, cond.u_max, model) for s in core for seed in draws.seeds]
         blocks.append((ControllerBank(params), slice(0, len(params))))
     for s in ordered[len(core) :]:
         sl = slice(offset[s.key], offset[s.key] + n)
@@ -447,8 +458,9 @@ def build_jobs(config: SuiteConfig, pid_omega: float, ct_omega: float, *, mujoco
     """The suite's jobs: every scenario in the undisturbed conditions, the disturbed
     conditions on ``config.disturbed_scenarios``, the rate sweep and the push sweep (on
     the Case 1 circle), the harder plants on ``config.plant_scenarios``, the ±30 %
-    Monte Carlo at ``config.low_rate`` on every scenario, and the MuJoCo conditions on
-    ``config.mujoco_scenarios`` if ``mujoco`` (default: if it imports)."""
+    Monte Carlo at ``config.low_rate`` on every scenario, the MuJoCo conditions on
+    ``config.mujoco_scenarios`` if ``mujoco`` (default: if it imports), and the traction and
+    robot-size axes (:func:`omrctl.studies.eval.traction.traction_jobs`)."""
     conds = conditions(config.duration)
 
     def job(
@@ -487,7 +499,8 @@ def build_jobs(config: SuiteConfig, pid_omega: float, ct_omega: float, *, mujoco
             jobs.append(job("plant", sc, harder[key], every, config.n_runs, config.rate_hz))
     for sc in config.scenarios:
         jobs.append(job("lowrate", sc, conds["mc"], LOW_RATE_CONTROLLERS, config.n_runs, config.low_rate))
-    if mujoco if mujoco is not None else mujoco_available():
+    use_mujoco = mujoco if mujoco is not None else mujoco_available()
+    if use_mujoco:
         mj = mujoco_conditions()
         for sc in config.mujoco_scenarios:
             for key in config.mujoco_conditions:
@@ -495,4 +508,5 @@ def build_jobs(config: SuiteConfig, pid_omega: float, ct_omega: float, *, mujoco
                     job("mujoco", sc, mj[key], MUJOCO_CONTROLLERS, config.mujoco_runs, config.rate_hz,
                         duration=config.mujoco_duration)
                 )  # fmt: skip
+    jobs += traction_jobs(config, job, mujoco=use_mujoco)
     return jobs

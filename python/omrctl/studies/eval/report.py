@@ -46,6 +46,7 @@ from .tables import (
     sweep_tables,
 )
 from .targets import targets_table
+from .traction_report import size_section, traction_section
 
 __all__ = ["results_dict", "write_report", "command"]
 
@@ -338,6 +339,7 @@ def write_report(ev: Evaluation, out: str | Path, *, dpi: int = 110) -> list[Pat
     json_path.write_text(json.dumps(results_dict(ev), indent=1, allow_nan=False) + "\n")
     img.written.append(json_path)
     parts = _head(ev) + _setup(ev, img) + _results(ev, img) + _low_rate(ev) + _harder(ev, img) + _mujoco(ev, img)
+    parts += traction_section(ev) + size_section(ev)
     parts.append("## Reproduce\n")
     parts.append(
         "```\npip install -e '.[plot]'\nomrctl evaluate            # this report (docs/EVALUATION.md)\n"

@@ -19,12 +19,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..._omrctl import Params
+from ..._omrctl import Params, RobotModel
 from ...core._typing import FloatArray
 from ...core.defaults import RATE_HZ, RUN_SECONDS, TAIL_WINDOW
 from ...core.funnel import Funnel
 from ...core.presets import PRESETS
-from ...world.plant import Payload, PlantOptions, Slope, WheelFriction
+from ...core.robots import size_axis
+from ...world.plant import Payload, PlantOptions, PlantParams, Slope, WheelFriction
 from ...world.references import Circle, FigureEight, LineWithHeading, Reference
 
 __all__ = [
@@ -79,8 +80,9 @@ class ControllerSpec:
     about: str = ""
     preset: str = "paper"
 
-    def core_params(self, case: int, seed: int, u_max: float) -> Params:
-        """The core parameters of this variant for one run."""
+    def core_params(self, case: int, seed: int, u_max: float, model: RobotModel | None = None) -> Params:
+        """The core parameters of this variant for one run (``model``: the robot the
+        recommended preset is derived from; None: Section 4's)."""
         try:
             preset = PRESETS[self.preset]
         except KeyError:
@@ -89,7 +91,7 @@ class ControllerSpec:
             ) from None
         kw: dict[str, Any] = dict(self.overrides)
         kw.setdefault("u_max", u_max)
-        return preset(case, seed, None).replace(**kw)
+        return preset(case, seed, model).replace(**kw)
 
 
 _CONSTANT_BASIS = (("fls_position_centres", (0.0,) * 5), ("fls_velocity_centres", (0.0,) * 3))
@@ -291,6 +293,10 @@ class Condition:
         encoders: the controller sees ξ̇ from wheel encoders (8192 counts/rev, differenced
             over one sample, :class:`omrctl.world.sensors.EncoderOdometry` with the true pose)
             instead of the true ξ̇.
+        robot: the robot (a key of :func:`omrctl.core.robots.size_axis`; None: Section 4's):
+            the plant's constants before the spread, and the recommended preset's model.
+        model_mu: the grip μ of the recommended preset's model (None: the robot's own; Section
+            4's robot has μ = inf, no traction limit).
     """
 
     key: str
@@ -307,6 +313,22 @@ class Condition:
     engine: str = "model"
     mujoco: Any = None
     encoders: bool = False
+    robot: str | None = None
+    model_mu: float | None = None
+
+    def controller_model(self) -> RobotModel | None:
+        """The model the recommended preset is derived from: the robot with ``model_mu``
+        (None when neither is set: the preset's default, Section 4's robot)."""
+        if self.robot is None and self.model_mu is None:
+            return None
+        base = size_axis()[self.robot] if self.robot is not None else RobotModel.paper()
+        return base if self.model_mu is None else base.replace(mu=self.model_mu)
+
+    def plant_base(self) -> PlantParams:
+        """The plant's constants before the spread: the robot's (Section 4's by default)."""
+        if self.robot is None:
+            return PlantParams()
+        return PlantParams.of(size_axis()[self.robot])
 
     @property
     def engine_options(self) -> Any:
@@ -328,6 +350,8 @@ class Condition:
             and self.plant is None
             and self.engine == "model"
             and not self.encoders
+            and self.robot is None
+            and self.model_mu is None
         )
 
 
@@ -409,7 +433,14 @@ def mujoco_conditions() -> dict[str, Condition]:
 
 @dataclass(frozen=True)
 class SuiteConfig:
-    """Sizes of a suite run (:meth:`full` or :meth:`quick`)."""
+    """Sizes of a suite run (:meth:`full` or :meth:`quick`).
+
+    The traction axis (group ``"traction"``, :mod:`omrctl.studies.eval.traction`) runs
+    ``traction_conditions`` on ``traction_scenarios``, ``traction_runs`` runs of
+    ``traction_duration`` s each; the robot-size axis (group ``"size"``) the robots
+    ``size_robots`` on ``size_scenarios`` on the engines ``size_engines``: plant (11) with
+    ``n_runs`` runs of ``duration`` s, MuJoCo with ``size_mujoco_runs`` of
+    ``traction_duration`` s."""
 
     name: str
     n_runs: int
@@ -434,12 +465,22 @@ class SuiteConfig:
     tail_window: float = TAIL_WINDOW
     max_sat_share: float = 0.05
     knee: float = 0.05
+    traction_scenarios: tuple[str, ...] = ()
+    traction_conditions: tuple[str, ...] = ()
+    traction_runs: int = 8
+    traction_duration: float = 10.0
+    size_scenarios: tuple[str, ...] = ()
+    size_robots: tuple[str, ...] = ()
+    size_engines: tuple[str, ...] = ("model", "mujoco")
+    size_mujoco_runs: int = 4
 
     @classmethod
     def full(cls) -> SuiteConfig:
         """200 runs of 20 s per job, every scenario under every condition and on every
         harder plant, and at 200 Hz; 50 runs per rate and per push force on the circles;
         8 runs of 10 s per MuJoCo condition on the circles."""
+        from .traction import traction_conditions  # it builds on this module
+
         return cls(
             name="full",
             n_runs=200,
@@ -457,6 +498,10 @@ class SuiteConfig:
             plant_conditions=tuple(plant_conditions()),
             mujoco_scenarios=("circle1", "circle2"),
             mujoco_conditions=("mj_base", "mj_mu08", "mj_mu05", "mj_lag", "mj_gear", "mj_enc"),
+            traction_scenarios=tuple(SCENARIOS),
+            traction_conditions=tuple(traction_conditions()),
+            size_scenarios=("circle1", "circle2"),
+            size_robots=tuple(size_axis()),
         )
 
     def with_runs(self, n: int) -> SuiteConfig:
@@ -491,4 +536,11 @@ class SuiteConfig:
             mujoco_runs=2,
             mujoco_duration=3.0,
             tail_window=2.0,
+            traction_scenarios=("circle2",),
+            traction_conditions=("tr_mu0.5_lag0_fr0", "tr_over_mu0.5"),
+            traction_runs=1,
+            traction_duration=2.0,
+            size_scenarios=("circle1",),
+            size_robots=("2.5 kg, unequal",),
+            size_mujoco_runs=1,
         )

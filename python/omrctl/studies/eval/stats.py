@@ -28,7 +28,12 @@ __all__ = [
 ]
 
 
-SUMMARY_METRICS = (*(m for m in RUN_SUMMARIES if m not in ("held", "left_funnel", "recovery")), "max_slip")
+SUMMARY_METRICS = (
+    *(m for m in RUN_SUMMARIES if m not in ("held", "left_funnel", "recovery")),
+    "max_slip",
+    "max_slip_late",
+    "slip_time",
+)
 """Metrics summarised over the completed runs (median, quartiles, extremes): the per-run
 figures but the funnel flags and the re-entry time, which :func:`summarise` counts, and
 the wheel slip of the MuJoCo runs (None elsewhere)."""
