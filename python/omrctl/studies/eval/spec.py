@@ -48,6 +48,10 @@ __all__ = [
     "conditions",
     "plant_conditions",
     "mujoco_conditions",
+    "FLOOR_MUS",
+    "GRIP_OVERESTIMATE",
+    "SLOPE",
+    "traction_conditions",
     "SuiteConfig",
 ]
 
@@ -431,6 +435,46 @@ def mujoco_conditions() -> dict[str, Condition]:
     }
 
 
+FLOOR_MUS = (0.5, 0.8, 1.0)
+"""The floors of the traction axis."""
+
+GRIP_OVERESTIMATE = 1.25
+"""The model's grip against the floor's in the overestimated-grip conditions."""
+
+SLOPE = math.radians(3.0)
+"""The slope of the traction axis [rad] (downhill along +x_p)."""
+
+
+def traction_conditions() -> dict[str, Condition]:
+    """The traction axis on MuJoCo (the ``"traction"`` group,
+    :mod:`omrctl.studies.eval.traction`) by key: ±30 % constants, the model's grip μ equal to
+    the floor's, over every floor of :data:`FLOOR_MUS` × motor lag {0, 2 ms} × gear friction
+    {0, 0.02 N m}; a :data:`SLOPE` slope and plant (11)'s default payload on each floor; and
+    on each floor the model's grip :data:`GRIP_OVERESTIMATE` × the floor's.  The options are
+    built on use; building them does not import MuJoCo."""
+    from ...world.mujoco.model import ModelOptions, engine_variants
+
+    def tr(key: str, label: str, options: ModelOptions, model_mu: float) -> Condition:
+        return Condition(key, label, engine="mujoco", mujoco=options, model_mu=model_mu)
+
+    out = []
+    for options in engine_variants(mu=FLOOR_MUS).values():
+        mu = options.mu
+        assert mu is not None
+        key = f"tr_mu{mu:g}_lag{1e3 * options.motor_lag:g}_fr{options.gear_friction:g}"
+        label = f"μ {mu:g}, lag {1e3 * options.motor_lag:g} ms, gear friction {options.gear_friction:g} N m"
+        out.append(tr(key, label, options, mu))
+    for mu in FLOOR_MUS:
+        slope = ModelOptions.from_plant(PlantOptions(slope=Slope(angle=SLOPE)), ModelOptions(mu=mu))
+        out.append(tr(f"tr_slope_mu{mu:g}", f"μ {mu:g}, {math.degrees(SLOPE):g}° slope", slope, mu))
+        payload = ModelOptions.from_plant(PlantOptions(payload=Payload()), ModelOptions(mu=mu))
+        out.append(tr(f"tr_payload_mu{mu:g}", f"μ {mu:g}, {Payload().mass:g} kg payload", payload, mu))
+    for mu in FLOOR_MUS:
+        over = GRIP_OVERESTIMATE * mu
+        out.append(tr(f"tr_over_mu{mu:g}", f"μ {mu:g}, model μ {over:g}", ModelOptions(mu=mu), over))
+    return {c.key: c for c in out}
+
+
 @dataclass(frozen=True)
 class SuiteConfig:
     """Sizes of a suite run (:meth:`full` or :meth:`quick`).
@@ -479,8 +523,6 @@ class SuiteConfig:
         """200 runs of 20 s per job, every scenario under every condition and on every
         harder plant, and at 200 Hz; 50 runs per rate and per push force on the circles;
         8 runs of 10 s per MuJoCo condition on the circles."""
-        from .traction import traction_conditions  # it builds on this module
-
         return cls(
             name="full",
             n_runs=200,

@@ -17,16 +17,12 @@ constants and floor, μ = 1).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ...core.robots import size_axis
-from ...world.plant import Payload, PlantOptions, Slope
-from .spec import Condition, SuiteConfig
-
-if TYPE_CHECKING:
-    from .jobs import Job
+from ...world.plant import PlantOptions
+from .spec import FLOOR_MUS, GRIP_OVERESTIMATE, SLOPE, Condition, SuiteConfig, traction_conditions
 
 __all__ = [
     "FLOOR_MUS",
@@ -48,43 +44,8 @@ same runs (the IAE and energy ratios)."""
 SIZE_CONTROLLERS = ("recommended", "paper")
 """The controllers of the robot-size jobs."""
 
-FLOOR_MUS = (0.5, 0.8, 1.0)
-"""The floors of the traction axis."""
-
-GRIP_OVERESTIMATE = 1.25
-"""The model's grip against the floor's in the overestimated-grip conditions."""
-
-SLOPE = math.radians(3.0)
-"""The slope of the traction axis [rad] (downhill along +x_p)."""
-
 SIZE_SPREAD = 0.2
 """The robot-size axis: plant constants m, J, a_i, b_i × U[0.8, 1.2] against the model."""
-
-
-def traction_conditions() -> dict[str, Condition]:
-    """The traction axis's conditions by key (see the module).  The options are built on
-    use; building them does not import MuJoCo."""
-    from ...world.mujoco.model import ModelOptions, engine_variants
-
-    def tr(key: str, label: str, options: ModelOptions, model_mu: float) -> Condition:
-        return Condition(key, label, engine="mujoco", mujoco=options, model_mu=model_mu)
-
-    out = []
-    for options in engine_variants(mu=FLOOR_MUS).values():
-        mu = options.mu
-        assert mu is not None
-        key = f"tr_mu{mu:g}_lag{1e3 * options.motor_lag:g}_fr{options.gear_friction:g}"
-        label = f"μ {mu:g}, lag {1e3 * options.motor_lag:g} ms, gear friction {options.gear_friction:g} N m"
-        out.append(tr(key, label, options, mu))
-    for mu in FLOOR_MUS:
-        slope = ModelOptions.from_plant(PlantOptions(slope=Slope(angle=SLOPE)), ModelOptions(mu=mu))
-        out.append(tr(f"tr_slope_mu{mu:g}", f"μ {mu:g}, {math.degrees(SLOPE):g}° slope", slope, mu))
-        payload = ModelOptions.from_plant(PlantOptions(payload=Payload()), ModelOptions(mu=mu))
-        out.append(tr(f"tr_payload_mu{mu:g}", f"μ {mu:g}, {Payload().mass:g} kg payload", payload, mu))
-    for mu in FLOOR_MUS:
-        over = GRIP_OVERESTIMATE * mu
-        out.append(tr(f"tr_over_mu{mu:g}", f"μ {mu:g}, model μ {over:g}", ModelOptions(mu=mu), over))
-    return {c.key: c for c in out}
 
 
 def size_key(robot: str, engine: str) -> str:
@@ -115,11 +76,12 @@ def size_conditions() -> dict[str, Condition]:
     return {c.key: c for c in out}
 
 
-def traction_jobs(config: SuiteConfig, job: Callable[..., Job], *, mujoco: bool) -> list[Job]:
+def traction_jobs(config: SuiteConfig, job: Callable[..., Any], *, mujoco: bool) -> list[Any]:
     """The traction jobs (MuJoCo only) and the size jobs (MuJoCo's only if ``mujoco``) of
     ``config``, built by ``job(group, scenario, condition, controllers, n_runs, rate_hz,
-    duration=...)`` (:func:`omrctl.studies.eval.jobs.build_jobs`'s)."""
-    jobs: list[Job] = []
+    duration=...)`` (:func:`omrctl.studies.eval.jobs.build_jobs`'s, which makes
+    :class:`omrctl.studies.eval.jobs.Job`; this module does not import that one)."""
+    jobs: list[Any] = []
     if mujoco:
         tr = traction_conditions()
         for sc in config.traction_scenarios:

@@ -163,7 +163,7 @@ def _traction_targets(items: Sequence[tuple[JobResult, Figures]]) -> list[str]:
     grid = [x for x in items if x[0].job.condition.key.startswith("tr_mu")]
     over = [x for x in items if x[0].job.condition.key.startswith("tr_over")]
     world = [x for x in items if not x[0].job.condition.key.startswith(("tr_mu", "tr_over"))]
-    under = [x for x in items if x not in over]
+    under = grid + world
     lines = []
     for what, sel in (("every floor μ, lag and gear friction", grid), ("the slope and the payload", world)):
         if sel:
