@@ -17,8 +17,8 @@ def test_the_size_axis_has_each_size_with_equal_and_unequal_motors() -> None:
         "2.5 kg, equal", "2.5 kg, unequal", "compact 10 kg, equal", "compact 10 kg, unequal", "60 kg, equal",
         "60 kg, unequal", "Section 4 + 30 kg, unequal", "Section 4 + 30 kg, equal",
     ]  # fmt: skip
-    sizes = {"2.5 kg": (2.5, 0.02, 0.03, 0.12), "compact 10 kg": (10.0, 0.15, 0.05, 0.2), "60 kg": (60.0, 4.0, 0.1, 0.45),
-             "Section 4 + 30 kg": (40.0, 0.85, 0.05, 0.4)}  # fmt: skip
+    sizes = {"2.5 kg": (2.5, 0.02, 0.03, 0.12), "compact 10 kg": (10.0, 0.15, 0.05, 0.2),
+             "60 kg": (60.0, 4.0, 0.1, 0.45), "Section 4 + 30 kg": (40.0, 0.85, 0.05, 0.4)}  # fmt: skip
     for size, constants in sizes.items():
         eq, uneq = axis[f"{size}, equal"], axis[f"{size}, unequal"]
         for robot in (eq, uneq):

@@ -29,7 +29,7 @@ def _spy(monkeypatch: pytest.MonkeyPatch) -> tuple[list[omrctl.Params], list[Any
     """Records the parameters every core bank is built with and the plants' constants."""
     params: list[omrctl.Params] = []
     plants: list[Any] = []
-    bank, engines = jobs.ControllerBank, dict(jobs.ENGINES)
+    bank, engines = getattr(jobs, "ControllerBank"), dict(jobs.ENGINES)  # noqa: B009 (not re-exported)
 
     def spy_bank(ps: list[omrctl.Params]) -> Any:
         params.extend(ps)
@@ -57,7 +57,8 @@ def test_the_traction_conditions_cover_the_grid_the_world_and_the_overestimated_
         assert c.model_mu == pytest.approx(GRIP_OVERESTIMATE * o.mu if over else o.mu)
         model = c.controller_model()
         assert model is not None and model.mu == c.model_mu and model.m == omrctl.RobotModel.paper().m
-    grid = {(c.mujoco.mu, c.mujoco.motor_lag, c.mujoco.gear_friction) for k, c in conds.items() if k.startswith("tr_mu")}
+    opts = [c.mujoco for c in conds.values() if c.key.startswith("tr_mu")]
+    grid = {(o.mu, o.motor_lag, o.gear_friction) for o in opts}
     assert grid == {(m, lag, f) for m in FLOOR_MUS for lag in (0.0, 0.002) for f in (0.0, 0.02)}
     assert conds["tr_slope_mu0.8"].mujoco.slope == pytest.approx(math.radians(3.0))
     assert conds["tr_payload_mu1"].mujoco.payload_mass == 5.0  # plant (11)'s default payload
@@ -101,7 +102,7 @@ def test_a_traction_job_runs_the_preset_with_the_limit_from_the_model_s_grip(
     model_mu = GRIP_OVERESTIMATE * floor if key.startswith("tr_over") else floor
     want = omrctl.Params.recommended(2, omrctl.RobotModel.paper().replace(mu=model_mu))
     assert rec == [want, want] and math.isfinite(want.f_max)
-    grip = omrctl.RobotModel.paper().replace(mu=floor).grip_force.min()
+    grip = float(np.min(omrctl.RobotModel.paper().replace(mu=floor).grip_force))
     assert want.f_max == pytest.approx(omrctl.RECOMMENDED_GRIP_MARGIN * grip * model_mu / floor, rel=1e-12)
     assert all(math.isinf(p.f_max) for p in paper)
     # the robot is ±30 % off its model, the same draws for both presets
