@@ -19,12 +19,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..._omrctl import Params
+from ..._omrctl import Params, RobotModel
 from ...core._typing import FloatArray
 from ...core.defaults import RATE_HZ, RUN_SECONDS, TAIL_WINDOW
 from ...core.funnel import Funnel
 from ...core.presets import PRESETS
-from ...world.plant import Payload, PlantOptions, Slope, WheelFriction
+from ...core.robots import size_axis
+from ...world.plant import Payload, PlantOptions, PlantParams, Slope, WheelFriction
 from ...world.references import Circle, FigureEight, LineWithHeading, Reference
 
 __all__ = [
@@ -47,6 +48,10 @@ __all__ = [
     "conditions",
     "plant_conditions",
     "mujoco_conditions",
+    "FLOOR_MUS",
+    "GRIP_OVERESTIMATE",
+    "SLOPE",
+    "traction_conditions",
     "SuiteConfig",
 ]
 
@@ -79,8 +84,9 @@ class ControllerSpec:
     about: str = ""
     preset: str = "paper"
 
-    def core_params(self, case: int, seed: int, u_max: float) -> Params:
-        """The core parameters of this variant for one run."""
+    def core_params(self, case: int, seed: int, u_max: float, model: RobotModel | None = None) -> Params:
+        """The core parameters of this variant for one run (``model``: the robot the
+        recommended preset is derived from; None: Section 4's)."""
         try:
             preset = PRESETS[self.preset]
         except KeyError:
@@ -89,7 +95,7 @@ class ControllerSpec:
             ) from None
         kw: dict[str, Any] = dict(self.overrides)
         kw.setdefault("u_max", u_max)
-        return preset(case, seed, None).replace(**kw)
+        return preset(case, seed, model).replace(**kw)
 
 
 _CONSTANT_BASIS = (("fls_position_centres", (0.0,) * 5), ("fls_velocity_centres", (0.0,) * 3))
@@ -291,6 +297,10 @@ class Condition:
         encoders: the controller sees ξ̇ from wheel encoders (8192 counts/rev, differenced
             over one sample, :class:`omrctl.world.sensors.EncoderOdometry` with the true pose)
             instead of the true ξ̇.
+        robot: the robot (a key of :func:`omrctl.core.robots.size_axis`; None: Section 4's):
+            the plant's constants before the spread, and the recommended preset's model.
+        model_mu: the grip μ of the recommended preset's model (None: the robot's own; Section
+            4's robot has μ = inf, no traction limit).
     """
 
     key: str
@@ -307,6 +317,22 @@ class Condition:
     engine: str = "model"
     mujoco: Any = None
     encoders: bool = False
+    robot: str | None = None
+    model_mu: float | None = None
+
+    def controller_model(self) -> RobotModel | None:
+        """The model the recommended preset is derived from: the robot with ``model_mu``
+        (None when neither is set: the preset's default, Section 4's robot)."""
+        if self.robot is None and self.model_mu is None:
+            return None
+        base = size_axis()[self.robot] if self.robot is not None else RobotModel.paper()
+        return base if self.model_mu is None else base.replace(mu=self.model_mu)
+
+    def plant_base(self) -> PlantParams:
+        """The plant's constants before the spread: the robot's (Section 4's by default)."""
+        if self.robot is None:
+            return PlantParams()
+        return PlantParams.of(size_axis()[self.robot])
 
     @property
     def engine_options(self) -> Any:
@@ -328,6 +354,8 @@ class Condition:
             and self.plant is None
             and self.engine == "model"
             and not self.encoders
+            and self.robot is None
+            and self.model_mu is None
         )
 
 
@@ -407,9 +435,56 @@ def mujoco_conditions() -> dict[str, Condition]:
     }
 
 
+FLOOR_MUS = (0.5, 0.8, 1.0)
+"""The floors of the traction axis."""
+
+GRIP_OVERESTIMATE = 1.25
+"""The model's grip against the floor's in the overestimated-grip conditions."""
+
+SLOPE = math.radians(3.0)
+"""The slope of the traction axis [rad] (downhill along +x_p)."""
+
+
+def traction_conditions() -> dict[str, Condition]:
+    """The traction axis on MuJoCo (the ``"traction"`` group,
+    :mod:`omrctl.studies.eval.traction`) by key: ±30 % constants, the model's grip μ equal to
+    the floor's, over every floor of :data:`FLOOR_MUS` × motor lag {0, 2 ms} × gear friction
+    {0, 0.02 N m}; a :data:`SLOPE` slope and plant (11)'s default payload on each floor; and
+    on each floor the model's grip :data:`GRIP_OVERESTIMATE` × the floor's.  The options are
+    built on use; building them does not import MuJoCo."""
+    from ...world.mujoco.model import ModelOptions, engine_variants
+
+    def tr(key: str, label: str, options: ModelOptions, model_mu: float) -> Condition:
+        return Condition(key, label, engine="mujoco", mujoco=options, model_mu=model_mu)
+
+    out = []
+    for options in engine_variants(mu=FLOOR_MUS).values():
+        mu = options.mu
+        assert mu is not None
+        key = f"tr_mu{mu:g}_lag{1e3 * options.motor_lag:g}_fr{options.gear_friction:g}"
+        label = f"μ {mu:g}, lag {1e3 * options.motor_lag:g} ms, gear friction {options.gear_friction:g} N m"
+        out.append(tr(key, label, options, mu))
+    for mu in FLOOR_MUS:
+        slope = ModelOptions.from_plant(PlantOptions(slope=Slope(angle=SLOPE)), ModelOptions(mu=mu))
+        out.append(tr(f"tr_slope_mu{mu:g}", f"μ {mu:g}, {math.degrees(SLOPE):g}° slope", slope, mu))
+        payload = ModelOptions.from_plant(PlantOptions(payload=Payload()), ModelOptions(mu=mu))
+        out.append(tr(f"tr_payload_mu{mu:g}", f"μ {mu:g}, {Payload().mass:g} kg payload", payload, mu))
+    for mu in FLOOR_MUS:
+        over = GRIP_OVERESTIMATE * mu
+        out.append(tr(f"tr_over_mu{mu:g}", f"μ {mu:g}, model μ {over:g}", ModelOptions(mu=mu), over))
+    return {c.key: c for c in out}
+
+
 @dataclass(frozen=True)
 class SuiteConfig:
-    """Sizes of a suite run (:meth:`full` or :meth:`quick`)."""
+    """Sizes of a suite run (:meth:`full` or :meth:`quick`).
+
+    The traction axis (group ``"traction"``, :mod:`omrctl.studies.eval.traction`) runs
+    ``traction_conditions`` on ``traction_scenarios``, ``traction_runs`` runs of
+    ``traction_duration`` s each; the robot-size axis (group ``"size"``) the robots
+    ``size_robots`` on ``size_scenarios`` on the engines ``size_engines``: plant (11) with
+    ``n_runs`` runs of ``duration`` s, MuJoCo with ``size_mujoco_runs`` of
+    ``traction_duration`` s."""
 
     name: str
     n_runs: int
@@ -434,6 +509,14 @@ class SuiteConfig:
     tail_window: float = TAIL_WINDOW
     max_sat_share: float = 0.05
     knee: float = 0.05
+    traction_scenarios: tuple[str, ...] = ()
+    traction_conditions: tuple[str, ...] = ()
+    traction_runs: int = 8
+    traction_duration: float = 10.0
+    size_scenarios: tuple[str, ...] = ()
+    size_robots: tuple[str, ...] = ()
+    size_engines: tuple[str, ...] = ("model", "mujoco")
+    size_mujoco_runs: int = 4
 
     @classmethod
     def full(cls) -> SuiteConfig:
@@ -457,6 +540,10 @@ class SuiteConfig:
             plant_conditions=tuple(plant_conditions()),
             mujoco_scenarios=("circle1", "circle2"),
             mujoco_conditions=("mj_base", "mj_mu08", "mj_mu05", "mj_lag", "mj_gear", "mj_enc"),
+            traction_scenarios=tuple(SCENARIOS),
+            traction_conditions=tuple(traction_conditions()),
+            size_scenarios=("circle1", "circle2"),
+            size_robots=tuple(size_axis()),
         )
 
     def with_runs(self, n: int) -> SuiteConfig:
@@ -491,4 +578,11 @@ class SuiteConfig:
             mujoco_runs=2,
             mujoco_duration=3.0,
             tail_window=2.0,
+            traction_scenarios=("circle2",),
+            traction_conditions=("tr_mu0.5_lag0_fr0", "tr_over_mu0.5"),
+            traction_runs=1,
+            traction_duration=2.0,
+            size_scenarios=("circle1",),
+            size_robots=("2.5 kg, unequal",),
+            size_mujoco_runs=1,
         )
