@@ -17,7 +17,7 @@
 //! the interval (zero-order hold).
 
 use crate::kinematics::YaT;
-use crate::scalar::{c, Real};
+use crate::scalar::{amax_of3, c, norm_sq3, zip3, Real};
 use nalgebra::{SMatrix, SVector, Vector3};
 
 /// How the continuous adaptation laws are turned into a discrete update.
@@ -94,7 +94,8 @@ impl<T: Real> RankOne<T> {
     /// `ϑ̂_b⁺ᵀY_b = scale · ϑ̂_bᵀY_b + |Y_b|² w`, from the old FLS output `fls`.
     #[inline]
     pub fn fls_output(&self, fls: &Vector3<T>, y_b_sq: T) -> Vector3<T> {
-        fls * self.scale + self.w * y_b_sq
+        let (scale, w) = (self.scale, &self.w);
+        zip3(fls, w, |f, w| f * scale + w * y_b_sq)
     }
 
     /// An upper bound on `max |ϑ̂_b⁺|`, given one on `max |ϑ̂_b|` and `|Y_b|` (which bounds
@@ -102,7 +103,8 @@ impl<T: Real> RankOne<T> {
     /// update (each entry is one product and one multiply-add) and of the bound itself.
     #[inline]
     pub fn bound(&self, theta_b_bound: T, y_b_norm: T) -> T {
-        (self.scale.abs() * theta_b_bound + y_b_norm * self.w.amax()) * c::<T>(1.0 + 1.0 / 65536.0)
+        (self.scale.abs() * theta_b_bound + y_b_norm * amax_of3(&self.w))
+            * c::<T>(1.0 + 1.0 / 65536.0)
     }
 
     /// `ϑ̂_b ← scale · ϑ̂_b + Y_b wᵀ`, in place, one pass over the NB×3 matrix.
@@ -189,7 +191,11 @@ pub fn project<T: Real>(
     lo: &SMatrix<T, 6, 3>,
     hi: &SMatrix<T, 6, 3>,
 ) {
-    for ((x, &l), &h) in theta.iter_mut().zip(lo.iter()).zip(hi.iter()) {
+    // Over the column-major slices, not nalgebra's matrix iterators (a stride-aware loop
+    // of about 30 instructions an entry at opt-level "s"): the same entries in the same
+    // order.
+    let bounds = lo.as_slice().iter().zip(hi.as_slice());
+    for (x, (&l, &h)) in theta.as_mut_slice().iter_mut().zip(bounds) {
         if *x < l {
             *x = l;
         } else if *x > h {
@@ -210,11 +216,11 @@ fn rank_one_a<T: Real>(
 ) {
     if let Some((centre, sigma_1)) = centre {
         let k = hg * sigma_1;
-        for (x, &c) in theta.iter_mut().zip(centre.iter()) {
+        for (x, &c) in theta.as_mut_slice().iter_mut().zip(centre.as_slice()) {
             *x += k * c;
         }
     }
-    for (col, &pj) in theta.as_mut_slice().chunks_exact_mut(6).zip(p.iter()) {
+    for (col, &pj) in theta.as_mut_slice().chunks_exact_mut(6).zip(p.as_slice()) {
         let hp = hg * pj;
         for (x, &ai) in col.iter_mut().zip(a.iter()) {
             *x = (*x + ai * hp) * scale;
@@ -226,7 +232,7 @@ fn rank_one_a<T: Real>(
 #[inline]
 fn times_u<T: Real>(theta: &SMatrix<T, 6, 3>, u: &Vector3<T>) -> [T; 6] {
     let mut z = [T::zero(); 6];
-    for (col, &uj) in theta.as_slice().chunks_exact(6).zip(u.iter()) {
+    for (col, &uj) in theta.as_slice().chunks_exact(6).zip(u.as_slice()) {
         for (zi, &x) in z.iter_mut().zip(col.iter()) {
             *zi += x * uj;
         }
@@ -298,9 +304,10 @@ fn implicit<T: Real>(
     let hg = h * k.gamma_1;
     let leak = one / (one + hg * k.sigma_1);
     let kappa = leak * hg * k.gamma_2;
-    let gs = sig.g_inv.component_mul(&sig.s);
+    let gs = zip3(&sig.g_inv, &sig.s, |g, s| g * s);
     // ϑ̂_a ← ϑ̄_a, in place (it is the caller's copy).
-    let p = sig.q_u_a + sig.u * k.gamma_2;
+    let gamma_2 = k.gamma_2;
+    let p = zip3(&sig.q_u_a, &sig.u, |q, u| q + u * gamma_2);
     let centre = k.centre.map(|c| (c, k.sigma_1));
     rank_one_a(
         theta_a_hat,
@@ -314,7 +321,7 @@ fn implicit<T: Real>(
     // opt-level "s" each of those is a loop of its own).
     let cw = leak * hg * (one + k.gamma_2);
     let ya_u = sig.y_a_t.mul_vec(&times_u(theta_a_hat, &sig.u));
-    let d0 = sig.u.norm_squared();
+    let d0 = norm_sq3(&sig.u);
     let gram = sig.y_a_t.gram_diagonal();
     let (one_hb, hk) = (one + h * k.beta, h * kappa);
     let (mut w_bar, mut s_new, mut gsh) = (gs, gs, gs);
@@ -334,7 +341,7 @@ fn implicit<T: Real>(
     for (col, &uj) in theta_a_hat
         .as_mut_slice()
         .chunks_exact_mut(6)
-        .zip(sig.u.iter())
+        .zip(sig.u.as_slice())
     {
         let ku = kappa * uj;
         for (x, &bi) in col.iter_mut().zip(b.iter()) {
@@ -344,7 +351,7 @@ fn implicit<T: Real>(
     *s_hat = s_new;
     RankOne {
         scale: leak,
-        w: w_bar - gsh * kappa,
+        w: zip3(&w_bar, &gsh, |w, g| w - g * kappa),
     }
 }
 

@@ -8,7 +8,7 @@ use crate::funnel::{self, Funnel, Transformed};
 use crate::kinematics::{h_from, WheelAngles, YaT};
 use crate::law;
 use crate::params::{Leak, Params};
-use crate::scalar::{c, half_max, mul3, tr_mul3, Real};
+use crate::scalar::{c, half_max, map3, mul3, tr_mul3, zip3, Real};
 pub use crate::state::{Estimates, State};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -456,8 +456,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             alpha_0: p.funnel.alpha_0,
         };
         let bound = funnel.at(elapsed);
-        let e = input.xi - input.xi_d;
-        let e_dot = input.xi_dot - input.xi_d_dot;
+        let e = zip3(&input.xi, &input.xi_d, |a, b| a - b);
+        let e_dot = zip3(&input.xi_dot, &input.xi_d_dot, |a, b| a - b);
         let lambda_s = p.law.lambda_s;
         let funnel_tr = funnel::transform(
             &bound,
@@ -476,7 +476,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             plain = funnel::transform_plain(&bound, &e, &e_dot, &input.xi_d_ddot, lambda_s);
             &plain
         };
-        let g_inv = tr.big_g.map(|g| T::one() / g);
+        let g_inv = map3(&tr.big_g, |g| T::one() / g);
         p.fls
             .basis_with(&self.derived.grids, &input.xi, &input.xi_dot, &mut self.y_b);
 
@@ -510,6 +510,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // field runs only when it is not.
         let zero = T::zero();
         let sum = theta_a_hat
+            .as_slice()
             .iter()
             .fold(non_finite_sum(&out), |acc, &x| acc + x * zero);
         if sum != zero {
@@ -542,7 +543,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         state.est.theta_a_hat = theta_a_hat;
         state.est.s_hat = s_hat;
         state.u_prev = out.u;
-        state.q_u_a_prev = out.u_a * kappa;
+        state.q_u_a_prev = map3(&out.u_a, |x| x * kappa);
         state.elapsed = elapsed;
         state.steps = state.steps.saturating_add(1);
         Ok(out)
@@ -616,7 +617,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         if !self.derived.traction {
             return false;
         }
-        let f = self.state.u_prev.component_mul(&self.params.law.rim_gain) - reg.back_emf;
+        let f = zip3(&self.state.u_prev, &self.params.law.rim_gain, |u, k| u * k);
+        let f = zip3(&f, &reg.back_emf, |f, e| f - e);
         amax3(&f) >= self.derived.f_held
     }
 
@@ -634,13 +636,14 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             Vector3::zeros()
         };
         let eta_known = if self.derived.eta_prior {
-            -tr_mul3(&h, &rim_speed.component_mul(&p.prior.eta_rim_damping))
-                .component_mul(&p.prior.eta_inv_mass)
+            let damped = zip3(&rim_speed, &p.prior.eta_rim_damping, |v, d| v * d);
+            let known = zip3(&tr_mul3(&h, &damped), &p.prior.eta_inv_mass, |f, m| f * m);
+            map3(&known, |x| -x)
         } else {
             Vector3::zeros()
         };
         let back_emf = if self.derived.traction {
-            rim_speed.component_mul(&p.law.rim_damping)
+            zip3(&rim_speed, &p.law.rim_damping, |v, d| v * d)
         } else {
             Vector3::zeros()
         };
@@ -679,7 +682,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         };
         // The known part of η enters the serial-parallel model (35) as ψ does.
         let psi = if self.derived.eta_prior {
-            tr.psi + reg.eta_known
+            zip3(&tr.psi, &reg.eta_known, |a, b| a + b)
         } else {
             tr.psi
         };
@@ -745,11 +748,13 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             p.law.boundary_layer,
             cap,
         );
-        let u_s = u_s * (T::one() - q);
+        let one_q = T::one() - q;
+        let u_s = map3(&u_s, |x| x * one_q);
+        let u_sum = zip3(&u_a, &u_s, |a, s| a + s);
         let (u_f, lambda, traction_limited) = if self.derived.traction {
-            law::traction_limit(&(u_a + u_s), &p.law.rim_gain, &reg.back_emf, p.law.f_max)
+            law::traction_limit(&u_sum, &p.law.rim_gain, &reg.back_emf, p.law.f_max)
         } else {
-            (u_a + u_s, T::one(), false)
+            (u_sum, T::one(), false)
         };
         let (u, kappa, saturated) = law::saturate(&u_f, p.law.u_max);
         let out = Output {

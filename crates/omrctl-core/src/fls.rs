@@ -401,7 +401,7 @@ impl<T: Real, const P: usize, const V: usize, const NB: usize> FuzzyBasis<T, NB>
         let axes = out
             .as_mut_slice()
             .chunks_exact_mut(P * V)
-            .zip(xi.iter().zip(xi_dot.iter()));
+            .zip(xi.as_slice().iter().zip(xi_dot.as_slice()));
         for (block, (&x, &xd)) in axes {
             let mp = pos.eval(x);
             let mv = vel.eval(xd);

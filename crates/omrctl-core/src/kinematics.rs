@@ -140,18 +140,23 @@ impl<T: Real> YaT<T> {
     /// `Y_aᵀ Θ` for a 6×3 matrix `Θ` (e.g. `B̂ = Y_aᵀ ϑ̂_a`).
     #[inline]
     pub fn mul_mat(&self, m: &SMatrix<T, 6, 3>) -> Matrix3<T> {
-        let mut out = Matrix3::zeros();
-        for (j, col) in m.as_slice().chunks_exact(6).enumerate() {
-            let mut x = [T::zero(); 6];
-            for (xi, &c) in x.iter_mut().zip(col) {
-                *xi = c;
-            }
-            let v = self.mul_vec(&x);
-            for i in 0..3 {
-                out[(i, j)] = v[i];
-            }
-        }
-        out
+        // Column by column, written out (no zero-filled result, no loop over columns).
+        let col = |j: usize| {
+            self.mul_vec(&[
+                m[(0, j)],
+                m[(1, j)],
+                m[(2, j)],
+                m[(3, j)],
+                m[(4, j)],
+                m[(5, j)],
+            ])
+        };
+        let (c0, c1, c2) = (col(0), col(1), col(2));
+        Matrix3::new(
+            c0[0], c1[0], c2[0], //
+            c0[1], c1[1], c2[1], //
+            c0[2], c1[2], c2[2],
+        )
     }
 
     /// The diagonal of `Y_aᵀY_a = diag(Σ S_i², Σ C_i², 3l²) = diag(3/2, 3/2, 3l²)`: the

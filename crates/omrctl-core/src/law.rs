@@ -1,7 +1,7 @@
 //! The control law, eqs (27), (30)–(32), with the boundary layer of Remark 1 and a
 //! direction-preserving per-wheel traction limit and voltage limit.
 
-use crate::scalar::{mul3, Real};
+use crate::scalar::{amax_of3, map3, mul3, norm_sq3, zip3, Real};
 use nalgebra::{Matrix3, Vector3};
 
 /// The smooth switch ϱ of eq (32) and `ϱ / det`, both finite for every `det`.
@@ -27,7 +27,7 @@ pub fn switch<T: Real>(det: T, w: T) -> (T, T) {
 /// P2 and tends to 0 as `det → 0` (P1), with no division by `det`.
 #[inline]
 pub fn adaptive_share<T: Real>(b_hat: &Matrix3<T>, v: &Vector3<T>, q_over_det: T) -> Vector3<T> {
-    -mul3(&adjugate(b_hat), v) * q_over_det
+    map3(&mul3(&adjugate(b_hat), v), |x| -x * q_over_det)
 }
 
 /// The adjugate (transposed cofactor matrix) of a 3×3 matrix: `A adj(A) = det(A) I`.
@@ -73,8 +73,8 @@ pub fn sliding_term<T: Real>(
     gain_cap: T,
 ) -> (Vector3<T>, bool) {
     // `sqrt(norm_squared)` is nalgebra's `norm()`, with the square root the core's kernel.
-    let robust = crate::scalar::sqrt(g_inv.component_mul(eta_hat_plus_psi).norm_squared());
-    let ns = crate::scalar::sqrt(s.norm_squared());
+    let robust = crate::scalar::sqrt(norm_sq3(&zip3(g_inv, eta_hat_plus_psi, |g, x| g * x)));
+    let ns = crate::scalar::sqrt(norm_sq3(s));
     let den = if ns > boundary_layer {
         ns
     } else {
@@ -90,7 +90,8 @@ pub fn sliding_term<T: Real>(
     if capped {
         k = gain_cap;
     }
-    (-mul3(h, &g_inv.component_mul(s)) * k, capped)
+    let u_s = map3(&mul3(h, &zip3(g_inv, s, |g, s| g * s)), |x| -x * k);
+    (u_s, capped)
 }
 
 /// The sampled-data gain limit of the sliding-mode term (`docs/derivation.md` §4):
@@ -99,7 +100,7 @@ pub fn sliding_term<T: Real>(
 /// `+∞` when `h = 0` (first step) or `b_max = +∞` (the paper's gain).
 #[inline]
 pub fn sampled_gain_cap<T: Real>(dt: T, b_max: T, g_inv: &Vector3<T>) -> T {
-    let gmax = g_inv.amax();
+    let gmax = amax_of3(g_inv);
     let den = dt * b_max * gmax * gmax;
     if den > T::zero() && den.is_finite() {
         T::one() / den
@@ -116,10 +117,10 @@ pub fn sampled_gain_cap<T: Real>(dt: T, b_max: T, g_inv: &Vector3<T>) -> T {
 /// that changes them by at most one ulp.
 #[inline]
 pub fn saturate<T: Real>(u: &Vector3<T>, u_max: T) -> (Vector3<T>, T, bool) {
-    let peak = u.amax();
+    let peak = amax_of3(u);
     if peak > u_max {
         let kappa = u_max / peak;
-        let mut limited = (u * kappa).map(|x| x.clamp(-u_max, u_max));
+        let mut limited = map3(u, |x| (x * kappa).clamp(-u_max, u_max));
         // The peak wheel is at the limit exactly (not one ulp below), so that "the last
         // voltage was saturated" can be read off `|u| = u_max` (the recovery guard).
         let i = u.iamax();

@@ -99,6 +99,41 @@ pub(crate) fn tr_mul3<T: Real>(
     )
 }
 
+/// `[f(a₀, b₀), f(a₁, b₁), f(a₂, b₂)]`: an element-wise operation on two 3-vectors,
+/// written out. nalgebra's element-wise operators (`+`, `-`, `* scalar`, `component_mul`,
+/// `map`) are loops over its matrix iterators that opt-level "s" keeps (≈ 40 instructions
+/// each on a Cortex-M4F); the same operation per component gives the same bits.
+#[inline(always)]
+pub(crate) fn zip3<T: Real>(
+    a: &nalgebra::Vector3<T>,
+    b: &nalgebra::Vector3<T>,
+    f: impl Fn(T, T) -> T,
+) -> nalgebra::Vector3<T> {
+    nalgebra::Vector3::new(f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]))
+}
+
+/// `[f(a₀), f(a₁), f(a₂)]`, written out as [`zip3`].
+#[inline(always)]
+pub(crate) fn map3<T: Real>(a: &nalgebra::Vector3<T>, f: impl Fn(T) -> T) -> nalgebra::Vector3<T> {
+    nalgebra::Vector3::new(f(a[0]), f(a[1]), f(a[2]))
+}
+
+/// nalgebra's `amax` of a 3-vector, written out: the same fold from `|v₀|` with
+/// `m.simd_max(|vᵢ|)` (`if m >= x { m } else { x }`), so the same result for every input,
+/// NaN included.
+#[inline(always)]
+pub(crate) fn amax_of3<T: Real>(v: &nalgebra::Vector3<T>) -> T {
+    use nalgebra::SimdPartialOrd;
+    v[0].abs().simd_max(v[1].abs()).simd_max(v[2].abs())
+}
+
+/// nalgebra's `norm_squared` of a 3-vector, written out: `0 + (v₀² + v₁² + v₂²)`, its
+/// order of operations.
+#[inline(always)]
+pub(crate) fn norm_sq3<T: Real>(v: &nalgebra::Vector3<T>) -> T {
+    T::zero() + (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+}
+
 /// Half the largest finite value of `T`.
 #[inline(always)]
 pub(crate) fn half_max<T: Real>() -> T {
