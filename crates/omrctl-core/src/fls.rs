@@ -251,7 +251,9 @@ impl<T: Real> UniformGrid<T> {
         } else {
             (away, toward)
         };
-        let mut mu = [T::zero(); K];
+        // Every entry is written below (the nearest centre, then each side); ones, not
+        // zeros, so that the initialisation is a few stores and no `memclr` call.
+        let mut mu = [one; K];
         let mut sum = one;
         let (below, from_j) = mu.split_at_mut(j.min(K));
         if let Some((mu_j, above)) = from_j.split_first_mut() {
