@@ -157,8 +157,6 @@ impl Device {
     /// One control period; `tx` gets its ACTUATOR frame.
     pub fn period(&mut self, kept: &mut Retained, tx: &mut Tx) {
         let a = self.lp.period(kept);
-        let mut p = [0u8; wire::HEADER + wire::ACTUATOR_BODY + wire::CRC];
-        let n = wire::actuator_payload(&a, &mut p);
-        tx.put(p.get(..n).unwrap_or(&[]));
+        tx.put(&wire::actuator_bytes(&a));
     }
 }

@@ -247,10 +247,13 @@ impl Loop {
     }
 
     /// After a warm boot or a watchdog trip: the encoders' and the clock's reference
-    /// become this frame's; no step. `true` if it took. Out of line, so that its copy of
-    /// the estimator's state is not on the stack of the step's path.
+    /// become the pending frame's; no step. `true` if it took. Out of line, so that its
+    /// copy of the estimator's state is not on the stack of the step's path.
     #[inline(never)]
-    fn reanchor(&mut self, s: &Sensor, now: u32) -> bool {
+    fn reanchor(&mut self, now: u32) -> bool {
+        let Some(s) = &self.pending else {
+            return false;
+        };
         let mut es = *self.est.state();
         es.counts_prev = s.enc.map(|e| e as u32);
         es.ticks_prev = now;
@@ -264,17 +267,13 @@ impl Loop {
         true
     }
 
-    /// Estimator update and controller step on `s`; `true` if both accepted it (the
-    /// duties are then the step's).
+    /// Estimator update and controller step on the pending frame, read where it lies
+    /// (not copied out); `true` if both accepted it (the duties are then the step's).
     #[inline(never)]
-    fn step_on(
-        &mut self,
-        s: &Sensor,
-        now: u32,
-        kept: &mut Retained,
-        st: &mut u16,
-        ratio: &mut f32,
-    ) -> bool {
+    fn step_on(&mut self, now: u32, kept: &mut Retained, st: &mut u16, ratio: &mut f32) -> bool {
+        let Some(s) = &self.pending else {
+            return false;
+        };
         let inp = est_input(s, self.duty, self.u_max);
         let e = match self.est.update_at_ticks(now, PERIOD_S, &inp) {
             Ok(e) => e,
@@ -292,7 +291,9 @@ impl Loop {
             xi_d_dot: Vector3::from(s.dq_d),
             xi_d_ddot: Vector3::from(s.ddq_d),
         };
-        let o = match self.ctrl.step(&input) {
+        // Read in place, not moved out of the result (a copy of the whole output).
+        let r = self.ctrl.step(&input);
+        let o = match &r {
             Ok(o) => o,
             Err(_) => {
                 *st |= status::CTL_REJECT;
@@ -323,17 +324,19 @@ impl Loop {
         let mut st = if self.warm { status::WARM } else { 0 };
         let mut ratio = 0.0f32;
         let mut fed = false;
-        match self.pending.take() {
+        // The pending frame is used in place and then dropped (as `take` would).
+        match &self.pending {
             None => st |= status::STALE,
-            Some(s) if self.anchor && self.est.state().steps > 0 => {
-                fed = self.reanchor(&s, now);
+            Some(_) if self.anchor && self.est.state().steps > 0 => {
+                fed = self.reanchor(now);
                 st |= status::EST_REJECT;
             }
-            Some(s) => {
+            Some(_) => {
                 self.anchor = false;
-                fed = self.step_on(&s, now, kept, &mut st, &mut ratio);
+                fed = self.step_on(now, kept, &mut st, &mut ratio);
             }
         }
+        self.pending = None;
         if fed {
             self.since_valid = 0;
             self.tripped = false;

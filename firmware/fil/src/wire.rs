@@ -271,20 +271,49 @@ pub fn frame(payload: &[u8], out: &mut [u8]) -> usize {
     }
 }
 
-/// The payload of an ACTUATOR frame into `buf`; its length.
-pub fn actuator_payload(a: &Actuator, buf: &mut [u8]) -> usize {
-    let mut w = Put { buf, n: 0 };
-    w.bytes(&[ACTUATOR]);
-    w.bytes(&a.seq.to_le_bytes());
-    w.bytes(&a.seq_echo.to_le_bytes());
-    for d in a.duty {
-        w.bytes(&d.to_le_bytes());
+/// Bytes of an ACTUATOR payload (header, body, CRC).
+pub const ACTUATOR_PAYLOAD: usize = HEADER + ACTUATOR_BODY + CRC;
+
+/// `bytes` into `p` at `at` (constant offsets into a fixed array: after inlining, stores
+/// without checks, and every byte of the payload written once).
+#[inline(always)]
+fn put_at<const N: usize>(p: &mut [u8; ACTUATOR_PAYLOAD], at: usize, bytes: [u8; N]) {
+    for (i, b) in bytes.into_iter().enumerate() {
+        if let Some(x) = p.get_mut(at + i) {
+            *x = b;
+        }
     }
-    w.bytes(&a.status.to_le_bytes());
-    w.bytes(&a.xi_ratio.to_bits().to_le_bytes());
-    w.bytes(&a.frame_errors.to_le_bytes());
-    w.bytes(&a.wd_trips.to_le_bytes());
-    w.finish()
+}
+
+/// The payload of an ACTUATOR frame: what the loop writes every period, built at fixed
+/// offsets (no zero-filled buffer, no per-byte cursor).
+pub fn actuator_bytes(a: &Actuator) -> [u8; ACTUATOR_PAYLOAD] {
+    let mut p = [0u8; ACTUATOR_PAYLOAD];
+    put_at(&mut p, 0, [ACTUATOR]);
+    put_at(&mut p, 1, a.seq.to_le_bytes());
+    put_at(&mut p, 3, a.seq_echo.to_le_bytes());
+    put_at(&mut p, 5, a.duty[0].to_le_bytes());
+    put_at(&mut p, 7, a.duty[1].to_le_bytes());
+    put_at(&mut p, 9, a.duty[2].to_le_bytes());
+    put_at(&mut p, 11, a.status.to_le_bytes());
+    put_at(&mut p, 13, a.xi_ratio.to_bits().to_le_bytes());
+    put_at(&mut p, 17, a.frame_errors.to_le_bytes());
+    put_at(&mut p, 19, a.wd_trips.to_le_bytes());
+    let c = crc32(p.get(..HEADER + ACTUATOR_BODY).unwrap_or(&[]));
+    put_at(&mut p, HEADER + ACTUATOR_BODY, c.to_le_bytes());
+    p
+}
+
+/// The payload of an ACTUATOR frame into `buf` ([`actuator_bytes`]); its length (0 if
+/// `buf` is too short).
+pub fn actuator_payload(a: &Actuator, buf: &mut [u8]) -> usize {
+    match buf.get_mut(..ACTUATOR_PAYLOAD) {
+        Some(b) => {
+            b.copy_from_slice(&actuator_bytes(a));
+            ACTUATOR_PAYLOAD
+        }
+        None => 0,
+    }
 }
 
 /// The payload of a HELLO frame into `buf`; its length.
