@@ -110,7 +110,8 @@ impl<T: Real> RankOne<T> {
     /// `ϑ̂_b ← scale · ϑ̂_b + Y_b wᵀ`, in place, one pass over the NB×3 matrix.
     #[inline]
     pub fn apply<const NB: usize>(&self, theta_b: &mut SMatrix<T, NB, 3>, y_b: &SVector<T, NB>) {
-        let (scale, w) = (self.scale, self.w);
+        // The drive's entries as locals: loaded once, not once a row.
+        let (scale, w0, w1, w2) = (self.scale, self.w[0], self.w[1], self.w[2]);
         // The three columns (column-major storage); chunks, not `split_at`, so that no
         // panic path is compiled in.
         let mut cols = theta_b.as_mut_slice().chunks_exact_mut(NB);
@@ -121,9 +122,9 @@ impl<T: Real> RankOne<T> {
         );
         let rows = c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut());
         for (((t0, t1), t2), &y) in rows.zip(y_b.as_slice()) {
-            *t0 = *t0 * scale + y * w[0];
-            *t1 = *t1 * scale + y * w[1];
-            *t2 = *t2 * scale + y * w[2];
+            *t0 = *t0 * scale + y * w0;
+            *t1 = *t1 * scale + y * w1;
+            *t2 = *t2 * scale + y * w2;
         }
     }
 }

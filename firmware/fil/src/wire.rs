@@ -133,6 +133,8 @@ pub enum FrameError {
     Field,
 }
 
+// Inlined, so that at the constant offsets into a payload of known length the checks fold.
+#[inline(always)]
 fn le16(b: &[u8], at: usize) -> u16 {
     match b.get(at..at + 2) {
         Some(&[x, y]) => u16::from_le_bytes([x, y]),
@@ -140,6 +142,7 @@ fn le16(b: &[u8], at: usize) -> u16 {
     }
 }
 
+#[inline(always)]
 fn le32(b: &[u8], at: usize) -> u32 {
     match b.get(at..at + 4) {
         Some(&[a, x, y, z]) => u32::from_le_bytes([a, x, y, z]),
@@ -147,6 +150,7 @@ fn le32(b: &[u8], at: usize) -> u32 {
     }
 }
 
+#[inline(always)]
 fn f3(b: &[u8], at: usize) -> [f32; 3] {
     [0, 1, 2].map(|i| f32::from_bits(le32(b, at + 4 * i)))
 }
@@ -159,6 +163,7 @@ pub fn crc32(bytes: &[u8]) -> u32 {
 }
 
 /// The optional pose fix of a SENSOR or SENSOR_TRAJ body at `b`.
+#[inline(always)]
 fn fix_of(p: &[u8], b: usize) -> Result<Option<[f32; 3]>, FrameError> {
     match p.get(b + 16).copied() {
         Some(0) => Ok(None),
@@ -191,6 +196,10 @@ pub fn parse_host_summed(p: &[u8], sum: Crc32) -> Result<HostFrame, FrameError> 
     let b = HEADER;
     match (kind, body) {
         (SENSOR, SENSOR_BODY) => {
+            // As an array: its length is then known where the fields are read.
+            let Ok(p) = <&[u8; HEADER + SENSOR_BODY + CRC]>::try_from(p) else {
+                return Err(FrameError::Kind);
+            };
             let fix = fix_of(p, b)?;
             Ok(HostFrame::Sensor(Sensor {
                 seq,
