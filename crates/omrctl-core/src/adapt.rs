@@ -50,6 +50,10 @@ pub struct AdaptGains<'a, T> {
     pub centre: Option<&'a SMatrix<T, 6, 3>>,
     /// The projection box `(lower, upper)` of ϑ̂_a; `None` is no projection.
     pub bounds: Option<(&'a SMatrix<T, 6, 3>, &'a SMatrix<T, 6, 3>)>,
+    /// False: the tracking-error (Lyapunov) terms `Y G⁻¹ s (·)ᵀ` are left out and only the
+    /// prediction-error (composite) and σ terms act: the update on a traction-limited
+    /// step, where the voltage applied is not the one the law asked for (D10).
+    pub tracking: bool,
 }
 
 /// The signals of one sampling interval.
@@ -241,6 +245,19 @@ fn times_u<T: Real>(theta: &SMatrix<T, 6, 3>, u: &Vector3<T>) -> [T; 6] {
     z
 }
 
+/// The tracking-error terms' weights: the adaptive share `ϱ u_a` of the ϑ̂_a term and the
+/// factor 1 of the ϑ̂_b term, or zero for both when the step adapts on the prediction error
+/// alone ([`AdaptGains::tracking`]). With them, `q + γ₂ u` and `1 + γ₂` are the same bits
+/// as without this indirection.
+#[inline(always)]
+fn tracking_terms<T: Real>(k: &AdaptGains<'_, T>, sig: &Signals<T>) -> (Vector3<T>, T) {
+    if k.tracking {
+        (sig.q_u_a, T::one())
+    } else {
+        (Vector3::zeros(), T::zero())
+    }
+}
+
 #[inline(never)]
 fn forward_euler<T: Real>(
     k: &AdaptGains<'_, T>,
@@ -260,7 +277,8 @@ fn forward_euler<T: Real>(
     let leak = T::one() - gh * k.sigma_1;
     let (a, a_t) = (sig.y_a_t.tr_mul_vec(&gs), sig.y_a_t.tr_mul_vec(&gst));
     let cols = theta_a_hat.as_mut_slice().chunks_exact_mut(6);
-    for ((col, &qj), &uj) in cols.zip(sig.q_u_a.iter()).zip(sig.u.iter()) {
+    let (q_u_a, tau) = tracking_terms(k, sig);
+    for ((col, &qj), &uj) in cols.zip(q_u_a.iter()).zip(sig.u.iter()) {
         let (hq, hu) = (gh * qj, gh * k.gamma_2 * uj);
         for ((x, &ai), &ati) in col.iter_mut().zip(a.iter()).zip(a_t.iter()) {
             *x = *x * leak + ai * hq + ati * hu;
@@ -274,7 +292,7 @@ fn forward_euler<T: Real>(
     }
     RankOne {
         scale: leak,
-        w: (gs + gst * k.gamma_2) * gh,
+        w: (gs * tau + gst * k.gamma_2) * gh,
     }
 }
 
@@ -308,7 +326,8 @@ fn implicit<T: Real>(
     let gs = zip3(&sig.g_inv, &sig.s, |g, s| g * s);
     // ϑ̂_a ← ϑ̄_a, in place (it is the caller's copy).
     let gamma_2 = k.gamma_2;
-    let p = zip3(&sig.q_u_a, &sig.u, |q, u| q + u * gamma_2);
+    let (q_u_a, tau) = tracking_terms(k, sig);
+    let p = zip3(&q_u_a, &sig.u, |q, u| q + u * gamma_2);
     let centre = k.centre.map(|c| (c, k.sigma_1));
     rank_one_a(
         theta_a_hat,
@@ -320,7 +339,7 @@ fn implicit<T: Real>(
     );
     // The diagonal solve, axis by axis (one loop, not one per vector operation: at
     // opt-level "s" each of those is a loop of its own).
-    let cw = leak * hg * (one + k.gamma_2);
+    let cw = leak * hg * (tau + k.gamma_2);
     let ya_u = sig.y_a_t.mul_vec(&times_u(theta_a_hat, &sig.u));
     let d0 = norm_sq3(&sig.u);
     let gram = sig.y_a_t.gram_diagonal();
@@ -368,6 +387,7 @@ mod tests {
         SVector<f64, 4>,
     ) {
         let gains = AdaptGains {
+            tracking: true,
             gamma_1: 1.3,
             gamma_2: 0.7,
             sigma_1: 0.1,

@@ -322,6 +322,9 @@ enum Mode {
     Nominal,
     /// Near the wall or after a saturated step: the law, with the adaptation frozen.
     Frozen,
+    /// After a traction-limited step (D10): the law, adapting on the prediction error
+    /// alone (no tracking-error terms).
+    Limited,
     /// On or outside the wall: plain surface, sliding-mode term alone, no adaptation.
     Recovering,
 }
@@ -486,7 +489,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let (fls_old, y_b_sq) = adapt::fls_output(&self.state.est.theta_b_hat, &self.y_b);
         let mut theta_a_hat = self.state.est.theta_a_hat;
         let mut s_hat = self.state.est.s_hat;
-        let rank_one = if first || mode != Mode::Nominal {
+        let rank_one = if first || !matches!(mode, Mode::Nominal | Mode::Limited) {
             // ŝ(0) = s(0): the prediction error starts at zero. While frozen, the
             // estimates keep their values and ŝ follows the (clamped) funnel s, so that
             // the composite terms restart from a zero prediction error.
@@ -494,7 +497,16 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             None
         } else {
             let sig = (fls_old, y_b_sq);
-            Some(self.adapt(&mut theta_a_hat, &mut s_hat, sig, dt, &g_inv, tr, &reg))
+            Some(self.adapt(
+                &mut theta_a_hat,
+                &mut s_hat,
+                sig,
+                dt,
+                &g_inv,
+                tr,
+                &reg,
+                mode,
+            ))
         };
         let fls = match &rank_one {
             Some(b) => b.fls_output(&fls_old, y_b_sq),
@@ -599,11 +611,18 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         if guarded && funnel_tr.violated {
             Mode::Recovering
         } else if guarded
-            && (amax3(&funnel_tr.x) >= p.guard.x_freeze
-                || amax3(&self.state.u_prev) >= p.law.u_max
-                || self.held_at_traction_limit(reg))
+            && (amax3(&funnel_tr.x) >= p.guard.x_freeze || amax3(&self.state.u_prev) >= p.law.u_max)
         {
             Mode::Frozen
+        } else if guarded && self.held_at_traction_limit(reg) {
+            // The prediction error is only as good as ŝ: after a step of the
+            // sliding-mode term alone (the recovery's law, no adaptive share), ŝ was set
+            // to that step's surface, so it freezes instead and restarts from there.
+            if self.state.q_u_a_prev == Vector3::zeros() {
+                Mode::Frozen
+            } else {
+                Mode::Limited
+            }
         } else {
             Mode::Nominal
         }
@@ -667,9 +686,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         g_inv: &Vector3<T>,
         tr: &Transformed<T>,
         reg: &Regressors<T>,
+        mode: Mode,
     ) -> RankOne<T> {
         let p = &self.params;
         let gains = AdaptGains {
+            tracking: mode != Mode::Limited,
             gamma_1: p.adapt.gamma_1,
             gamma_2: p.adapt.gamma_2,
             sigma_1: p.adapt.sigma_1,

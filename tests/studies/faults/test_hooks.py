@@ -136,6 +136,19 @@ def test_a_one_sample_encoder_glitch_of_1_m() -> None:
     _run(_by_name("glitch"), "paper")
 
 
+def test_a_one_sample_encoder_glitch_of_1_m_with_the_traction_limit() -> None:
+    """With the floor's grip in the model the glitch step is traction-limited, and so is
+    the held voltage at the next sample. That sample must not adapt on its prediction
+    error, because the glitch step (the recovery's sliding-mode term alone) left ŝ at its
+    own surface (docs/derivation.md §10). Measured peak |e|/ρ 0.0017, asserted < 0.1;
+    adapting there instead left the funnel (peak 1.63)."""
+    params = omrctl.Params.recommended(1, omrctl.RobotModel.paper().replace(mu=1.0))
+    tr = faults.run(_by_name("glitch"), duration=DURATION, params=params)
+    s = faults.summarise(tr, faults.run(None, duration=DURATION, params=params), U_MAX, tail=2.0)
+    assert s["finite"] and s["u_ok"]
+    assert s["time_outside"] == 0.0 and s["peak_ratio"] < 0.1
+
+
 @pytest.mark.parametrize("preset", [*PRESETS, "recommended, f_max inf"])
 def test_a_brown_out_during_a_push_leaves_the_funnel_and_recovers(preset: str) -> None:
     """±6 V for 2 s with a 100 N × 0.2 s push in it (12 V keeps that push inside the
