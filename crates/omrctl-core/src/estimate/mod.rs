@@ -17,7 +17,10 @@ use crate::error::ParamError;
 use crate::model::RobotModel;
 use crate::scalar::{c, sqrt, Real};
 use core::fmt;
-use filter::{diag4, dot4, pack, ph, predict_cov, rotate, scalar_update, unpack, wrap_pi, Mat4};
+use filter::{
+    diag4, dot4, kalman, pack, ph, predict_cov, rotate, rows3, scalar_update, unpack, wrap_pi,
+    Mat4, Rows3,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// The samples of past poses kept for delayed fusion by [`DefaultEstimator`]: 64, which
@@ -291,12 +294,12 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
 /// Constants derived once from the parameters and the model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Derived<T> {
-    /// `G = M⁻¹ r⁻¹ H₀ᵀ I_a`, the body-frame input gain of (E2).
-    g: Matrix3<T>,
-    /// `D = M⁻¹ r⁻² H₀ᵀ I_b H₀`, the body-frame damping of (E2).
-    d: Matrix3<T>,
-    /// The wheel measurement rows `h_i = r⁻¹ (H₀)_i` of (E6), with 0 for the bias.
-    h: [[T; 4]; 3],
+    /// `G = M⁻¹ r⁻¹ H₀ᵀ I_a`, the body-frame input gain of (E2), by rows.
+    g: Rows3<T>,
+    /// `D = M⁻¹ r⁻² H₀ᵀ I_b H₀`, the body-frame damping of (E2), by rows.
+    d: Rows3<T>,
+    /// The wheel measurement rows `h_i = r⁻¹ (H₀)_i` of (E6) (the bias enters with 0).
+    h: Rows3<T>,
     /// One count in radians, `2π / N`.
     quantum: T,
 }
@@ -307,16 +310,10 @@ impl<T: Real> Derived<T> {
         let minv = Matrix3::from_diagonal(&m.inv_mass());
         let g = minv * h0.transpose() * Matrix3::from_diagonal(&m.a) / m.r;
         let d = minv * h0.transpose() * Matrix3::from_diagonal(&m.b) * h0 / (m.r * m.r);
-        let mut h = [[T::zero(); 4]; 3];
-        for (i, row) in h.iter_mut().enumerate() {
-            for j in 0..3 {
-                row[j] = h0[(i, j)] / m.r;
-            }
-        }
         Self {
-            g,
-            d,
-            h,
+            g: rows3(&g),
+            d: rows3(&d),
+            h: rows3(&(h0 / m.r)),
             quantum: T::two_pi() / p.counts_per_rev,
         }
     }
@@ -494,10 +491,17 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.check_input(inp, first)?;
         let dt = if first { T::zero() } else { inp.dt };
         // Encoder increments, wrap-safe (E6).
-        let mut z = Vector3::zeros();
+        let mut z = [T::zero(); 3];
         if !first {
             for (i, f) in COUNTS.iter().enumerate() {
-                let d = inp.counts[i].wrapping_sub(self.state.counts_prev[i]) as i32;
+                let (Some(&now), Some(&before), Some(zi)) = (
+                    inp.counts.get(i),
+                    self.state.counts_prev.get(i),
+                    z.get_mut(i),
+                ) else {
+                    continue;
+                };
+                let d = now.wrapping_sub(before) as i32;
                 let rate = c::<T>(f64::from(d)) * self.derived.quantum / dt;
                 if rate.abs() > self.params.omega_max || !rate.is_finite() {
                     return Err(EstimateError::OutOfRange {
@@ -505,45 +509,56 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                         reason: "implies a wheel faster than omega_max since the previous update",
                     });
                 }
-                z[i] = rate;
+                *zi = rate;
             }
         }
-        // The filter's part of the state, worked on aside (the history is not copied):
-        // committed only once every value is finite, so a refused update changes nothing.
-        let st = &self.state;
-        let mut s = Filter {
-            x: st.x,
-            p: st.p,
-            pose: st.pose,
-            p_pose: st.p_pose,
-            score: st.score,
-            slipping: st.slipping,
-            offset: st.offset,
+        // The filter's part of the state, computed aside from the state (the history is
+        // not copied): committed only once every value is finite, so a refused update
+        // changes nothing.
+        let s = if first {
+            let st = &self.state;
+            Filter {
+                x: st.x,
+                p: st.p,
+                pose: st.pose,
+                p_pose: st.p_pose,
+                score: st.score,
+                slipping: st.slipping,
+                offset: st.offset,
+            }
+        } else {
+            self.propagate(inp, &z, dt)
         };
-        if !first {
-            self.propagate(&mut s, inp, &z, dt);
-            // Sequential scalar updates can round a variance below zero; a variance is
-            // never negative, and a state with one would not restore.
-            for i in 0..4 {
-                if let Some(v) = s.p.get_mut(i).and_then(|r| r.get_mut(i)) {
-                    floor_at_zero(v);
-                }
-            }
-            for i in 0..3 {
-                if let Some(v) = s.p_pose.get_mut((i, i)) {
-                    floor_at_zero(v);
-                }
-            }
-        }
-        let fin = |v: &[T]| v.iter().all(|x| x.is_finite());
-        if !(fin(&s.x) && s.p.iter().all(|r| fin(r))) {
+        // P is symmetric as propagated (written so), so its upper triangle stands for it
+        // (and a committed state is finite).
+        let p = &s.p;
+        if !all_finite(&[
+            s.x[0], s.x[1], s.x[2], s.x[3], p[0][0], p[0][1], p[0][2], p[0][3], p[1][1], p[1][2],
+            p[1][3], p[2][2], p[2][3], p[3][3],
+        ]) {
             return Err(EstimateError::Overflow { field: "nu" });
         }
-        if !(fin(s.pose.as_slice())
-            && fin(s.p_pose.as_slice())
-            && fin(s.score.as_slice())
-            && fin(s.offset.as_slice()))
-        {
+        let (o, q, sc, f) = (&s.pose, &s.p_pose, &s.score, &s.offset);
+        if !all_finite(&[
+            o[0],
+            o[1],
+            o[2],
+            q[(0, 0)],
+            q[(1, 0)],
+            q[(2, 0)],
+            q[(0, 1)],
+            q[(1, 1)],
+            q[(2, 1)],
+            q[(0, 2)],
+            q[(1, 2)],
+            q[(2, 2)],
+            sc[0],
+            sc[1],
+            sc[2],
+            f[0],
+            f[1],
+            f[2],
+        ]) {
             return Err(EstimateError::Overflow { field: "xi" });
         }
         // Commit: the small state, then this sample into the history.
@@ -554,9 +569,10 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             (st.head as usize + 1) % N
         };
         if let Some(slot) = st.history.get_mut(head) {
-            slot[0] = dt;
-            slot[1..4].copy_from_slice(s.pose.as_slice());
-            slot[4..10].copy_from_slice(&pack(&s.p_pose));
+            let c = pack(&s.p_pose);
+            *slot = [
+                dt, s.pose[0], s.pose[1], s.pose[2], c[0], c[1], c[2], c[3], c[4], c[5],
+            ];
         }
         st.x = s.x;
         st.p = s.p;
@@ -581,114 +597,143 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         Ok(self.output(&z, dt, &fix))
     }
 
-    /// (E2)–(E8): predict, the gyro and wheel updates, the slip scores, the pose.
-    fn propagate(&self, s: &mut Filter<T>, inp: &EstimatorInput<T>, z: &Vector3<T>, dt: T) {
+    /// (E2)–(E8) from the committed state: predict, the gyro and wheel updates, the slip
+    /// scores, the pose; the variances floored at zero.
+    fn propagate(&self, inp: &EstimatorInput<T>, z: &[T; 3], dt: T) -> Filter<T> {
         let p = &self.params;
         let dv = &self.derived;
-        let nu = Vector3::new(s.x[0], s.x[1], s.x[2]);
-        let w = s.x[2];
+        let st = &self.state;
+        let (zero, one) = (T::zero(), T::one());
+        let [nx, ny, w, bias] = st.x;
+        // (E2)/(E3): the body-frame acceleration and its Jacobian A (as the matrix sums
+        // `acc + (G u − D ν)`, `A − D`, `I + A dt` compute them, element by element).
+        let mut acc = [w * ny, -w * nx, zero];
+        let mut a = [[zero, w, ny], [-w, zero, -nx], [zero, zero, zero]];
         let model_u = if p.model_predictor { inp.u } else { None };
-        // (E2)/(E3): the body-frame acceleration and its Jacobian.
-        let mut acc = Vector3::new(w * nu[1], -w * nu[0], T::zero());
-        let mut a = Matrix3::new(
-            T::zero(),
-            w,
-            nu[1], //
-            -w,
-            T::zero(),
-            -nu[0], //
-            T::zero(),
-            T::zero(),
-            T::zero(),
-        );
         let (sa, sal) = if let Some(u) = model_u {
-            acc += dv.g * u - dv.d * nu;
-            a -= dv.d;
+            let [g0, g1, g2] = &dv.g;
+            let [d0, d1, d2] = &dv.d;
+            let (u0, u1, u2) = (u[0], u[1], u[2]);
+            let mv = |m: &[T; 3], v0: T, v1: T, v2: T| m[0] * v0 + m[1] * v1 + m[2] * v2;
+            let sub = |r: [T; 3], d: &[T; 3]| [r[0] - d[0], r[1] - d[1], r[2] - d[2]];
+            acc = [
+                acc[0] + (mv(g0, u0, u1, u2) - mv(d0, nx, ny, w)),
+                acc[1] + (mv(g1, u0, u1, u2) - mv(d1, nx, ny, w)),
+                acc[2] + (mv(g2, u0, u1, u2) - mv(d2, nx, ny, w)),
+            ];
+            a = [sub(a[0], d0), sub(a[1], d1), sub(a[2], d2)];
             (p.accel_noise, p.yaw_accel_noise)
         } else {
             (p.free_accel_noise, p.free_yaw_accel_noise)
         };
-        let f3 = Matrix3::identity() + a * dt;
+        let f3 = [
+            [one + a[0][0] * dt, zero + a[0][1] * dt, zero + a[0][2] * dt],
+            [zero + a[1][0] * dt, one + a[1][1] * dt, zero + a[1][2] * dt],
+            [zero + a[2][0] * dt, zero + a[2][1] * dt, one + a[2][2] * dt],
+        ];
         let q = [
             sa * sa * dt,
             sa * sa * dt,
             sal * sal * dt,
             p.gyro_bias_walk * p.gyro_bias_walk * dt,
         ];
-        for i in 0..3 {
-            s.x[i] += acc[i] * dt;
-        }
-        s.p = predict_cov(&s.p, &f3, q);
+        let mut x = [nx + acc[0] * dt, ny + acc[1] * dt, w + acc[2] * dt, bias];
+        let mut pm = predict_cov(&st.p, &f3, &q);
         // (E5): the gyro, ω + b.
         if p.use_gyro {
-            let hg = [T::zero(), T::zero(), T::one(), T::one()];
-            let y = inp.gyro_z - dot4(&hg, &s.x);
+            let hg = [zero, zero, one, one];
+            let y = inp.gyro_z - dot4(&hg, &x);
             let r_g = p.gyro_noise * p.gyro_noise;
-            if p.slip_detector && s.slipping.iter().any(|f| *f) {
+            if p.slip_detector && st.slipping.iter().any(|f| *f) {
                 // While a wheel slips, the wheels cannot tell the bias: the gyro, its
                 // bias taken as known, measures ω alone (E5').
-                let ho = [T::zero(), T::zero(), T::one(), T::zero()];
-                let r_o = r_g + s.p[3][3];
-                scalar_update(&mut s.x, &mut s.p, &ho, y, r_o);
+                let ho = [zero, zero, one, zero];
+                let r_o = r_g + pm[3][3];
+                scalar_update(&mut x, &mut pm, &ho, y, r_o);
             } else {
-                scalar_update(&mut s.x, &mut s.p, &hg, y, r_g);
+                scalar_update(&mut x, &mut pm, &hg, y, r_g);
             }
         }
         // (E6)–(E7): the wheels, scored against the same prior, then fused one by one.
         let qr = dv.quantum / dt;
         let r_w = qr * qr / c(6.0) + p.wheel_rate_noise * p.wheel_rate_noise;
         let k = dt / (p.slip_tau + dt);
+        let hrow = |i: usize| dv.h.get(i).map_or([zero; 4], |h| [h[0], h[1], h[2], zero]);
+        let mut score: [T; 3] = st.score.into();
+        let mut slipping = st.slipping;
+        // Each wheel's P hᵀ, h P hᵀ and innovation against the prior: the first wheel
+        // fused uses them as they are (nothing changed in between).
+        let mut prior = [([zero; 4], zero, zero); 3];
         let mut use_wheel = [true; 3];
-        let mut fails = [false; 3];
         for i in 0..3 {
-            let (_, hph) = ph(&s.p, &dv.h[i]);
-            let nis = (z[i] - dot4(&dv.h[i], &s.x)) / sqrt(hph + r_w);
-            let prev = s.score[i];
-            s.score[i] = prev + k * (nis - prev);
-            s.slipping[i] = s.score[i].abs() > p.slip_threshold;
-            fails[i] = s.slipping[i] || nis.abs() > p.wheel_gate;
-        }
-        if p.slip_detector {
-            for i in 0..3 {
-                use_wheel[i] = !fails[i];
+            let h = hrow(i);
+            let (v, hph) = ph(&pm, &h);
+            let y = z[i] - dot4(&h, &x);
+            let nis = y / sqrt(hph + r_w);
+            let prev = score[i];
+            score[i] = prev + k * (nis - prev);
+            slipping[i] = score[i].abs() > p.slip_threshold;
+            if p.slip_detector {
+                use_wheel[i] = !(slipping[i] || nis.abs() > p.wheel_gate);
             }
+            prior[i] = (v, hph, y);
         }
+        let mut fresh = true;
         for i in 0..3 {
             if use_wheel[i] {
-                let y = z[i] - dot4(&dv.h[i], &s.x);
-                scalar_update(&mut s.x, &mut s.p, &dv.h[i], y, r_w);
+                let h = hrow(i);
+                if fresh {
+                    let (v, hph, y) = prior[i];
+                    kalman(&mut x, &mut pm, &v, hph, y, r_w);
+                    fresh = false;
+                } else {
+                    let y = z[i] - dot4(&h, &x);
+                    scalar_update(&mut x, &mut pm, &h, y, r_w);
+                }
             }
         }
         // (E8): the pose, by the midpoint rule.
         let half = c::<T>(0.5);
-        let w = s.x[2];
-        let th_mid = s.pose[2] + half * dt * w;
-        let (vx, vy) = rotate(th_mid, s.x[0], s.x[1]);
-        s.pose[0] += dt * vx;
-        s.pose[1] += dt * vy;
-        s.pose[2] += dt * w;
-        let fp = Matrix3::new(
-            T::one(),
-            T::zero(),
-            -dt * vy, //
-            T::zero(),
-            T::one(),
-            dt * vx, //
-            T::zero(),
-            T::zero(),
-            T::one(),
+        let w = x[2];
+        let th_mid = st.pose[2] + half * dt * w;
+        let (vx, vy) = rotate(th_mid, x[0], x[1]);
+        let pose = Vector3::new(
+            st.pose[0] + dt * vx,
+            st.pose[1] + dt * vy,
+            st.pose[2] + dt * w,
         );
         let pw = p.pose_walk;
-        let vxy = half * (s.p[0][0] + s.p[1][1]) * dt * dt;
-        let qp = Vector3::new(
+        let vxy = half * (pm[0][0] + pm[1][1]) * dt * dt;
+        let qp = [
             pw[0] * pw[0] * dt + vxy,
             pw[1] * pw[1] * dt + vxy,
-            pw[2] * pw[2] * dt + s.p[2][2] * dt * dt,
-        );
-        s.p_pose = fp * s.p_pose * fp.transpose() + Matrix3::from_diagonal(&qp);
+            pw[2] * pw[2] * dt + pm[2][2] * dt * dt,
+        ];
+        let mut p_pose = propagate_pose_cov(&st.p_pose, -dt * vy, dt * vx, &qp);
         // (E11): the output's lag behind the fixes' corrections decays.
         let keep = p.output_tau / (p.output_tau + dt);
-        s.offset *= keep;
+        let offset = st.offset * keep;
+        // Sequential scalar updates can round a variance below zero; a variance is never
+        // negative, and a state with one would not restore.
+        for (i, r) in pm.iter_mut().enumerate() {
+            if let Some(v) = r.get_mut(i) {
+                floor_at_zero(v);
+            }
+        }
+        for i in 0..3 {
+            if let Some(v) = p_pose.get_mut((i, i)) {
+                floor_at_zero(v);
+            }
+        }
+        Filter {
+            x,
+            p: pm,
+            pose,
+            p_pose,
+            score: score.into(),
+            slipping,
+            offset,
+        }
     }
 
     /// (E9)–(E10): fuse `fix` at the stored sample nearest its time, then carry the
@@ -813,7 +858,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         }
     }
 
-    fn output(&self, z: &Vector3<T>, dt: T, fix: &FixResult<T>) -> EstimatorOutput<T> {
+    fn output(&self, z: &[T; 3], dt: T, fix: &FixResult<T>) -> EstimatorOutput<T> {
         let s = &self.state;
         let (vx, vy) = rotate(s.pose[2], s.x[0], s.x[1]);
         let sd = |v: T| if v > T::zero() { sqrt(v) } else { T::zero() };
@@ -821,7 +866,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             xi: s.pose + s.offset,
             xi_dot: Vector3::new(vx, vy, s.x[2]),
             nu: Vector3::new(s.x[0], s.x[1], s.x[2]),
-            wheel_speeds: *z,
+            wheel_speeds: Vector3::from(*z),
             slip: s.score.map(|v| v.abs()),
             slipping: s.slipping,
             gyro_bias: s.x[3],
@@ -865,6 +910,49 @@ fn condition<T: Real>(p: &Matrix3<T>, prior: &Matrix3<T>) -> Matrix3<T> {
         }
     }
     out
+}
+
+/// `F_ξ P_ξ F_ξᵀ + diag(q)` of (E8), `F_ξ = [[1, 0, a], [0, 1, b], [0, 0, 1]]`: the bits
+/// of the two 3×3 products (each entry `Σₖ` over k = 0..2 from the first term) and the sum
+/// with the diagonal matrix (`+ 0` off the diagonal), with the products by one left out;
+/// those by zero stay (their sign can matter).
+fn propagate_pose_cov<T: Real>(p: &Matrix3<T>, a: T, b: T, q: &[T; 3]) -> Matrix3<T> {
+    let z = T::zero();
+    let e = |i: usize, j: usize| p.get((i, j)).copied().unwrap_or(z);
+    // M = F_ξ P, by columns.
+    let col = |j: usize| {
+        let (p0, p1, p2) = (e(0, j), e(1, j), e(2, j));
+        let (z0, z1) = (z * p0, z * p1);
+        [p0 + z1 + a * p2, z0 + p1 + b * p2, z0 + z1 + p2]
+    };
+    let [m00, m10, m20] = col(0);
+    let [m01, m11, m21] = col(1);
+    let [m02, m12, m22] = col(2);
+    // M F_ξᵀ: row i of M against rows (1, 0, a), (0, 1, b), (0, 0, 1) of F_ξ.
+    let row = |m0: T, m1: T, m2: T| {
+        let (z0, z1) = (m0 * z, m1 * z);
+        [m0 + z1 + m2 * a, z0 + m1 + m2 * b, z0 + z1 + m2]
+    };
+    let [r00, r01, r02] = row(m00, m01, m02);
+    let [r10, r11, r12] = row(m10, m11, m12);
+    let [r20, r21, r22] = row(m20, m21, m22);
+    Matrix3::new(
+        r00 + q[0],
+        r01 + z,
+        r02 + z,
+        r10 + z,
+        r11 + q[1],
+        r12 + z,
+        r20 + z,
+        r21 + z,
+        r22 + q[2],
+    )
+}
+
+/// `true` when every value is finite: `Σ 0 · v` is `±0` then, NaN otherwise.
+#[inline(always)]
+fn all_finite<T: Real, const K: usize>(v: &[T; K]) -> bool {
+    v.iter().fold(T::zero(), |s, &x| s + x * T::zero()) == T::zero()
 }
 
 /// `x = max(x, 0)` for a variance (NaN is left for the finiteness checks to refuse).
