@@ -15,11 +15,11 @@ pub use params::EstimatorParams;
 
 use crate::error::ParamError;
 use crate::model::RobotModel;
-use crate::scalar::{c, sqrt, Real};
+use crate::scalar::{c, mul3, sin_cos, sqrt, tr_mul3, Real};
 use core::fmt;
 use filter::{
-    diag4, dot4, kalman, pack, ph, predict_cov, rotate, rows3, scalar_update, unpack, wrap_pi,
-    Mat4, Rows3,
+    diag4, dot4, kalman, pack, ph, predict_cov, rotate, rotate_sc, rows3, scalar_update, unpack,
+    wrap_pi, Mat4, Rows3,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -351,6 +351,14 @@ struct Filter<T> {
     offset: Vector3<T>,
 }
 
+/// `true` when every value (of type `$t`) is finite: `0 + Σ 0 · v` is `±0` then, NaN
+/// otherwise (written out: a loop over an array would be one on the Cortex-M4F).
+macro_rules! all_finite {
+    ($t:ty, $($v:expr),+ $(,)?) => {
+        (<$t>::zero() $(+ $v * <$t>::zero())+) == <$t>::zero()
+    };
+}
+
 /// What fusing a fix did.
 struct FixResult<T> {
     accepted: bool,
@@ -531,15 +539,16 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         };
         // P is symmetric as propagated (written so), so its upper triangle stands for it
         // (and a committed state is finite).
-        let p = &s.p;
-        if !all_finite(&[
-            s.x[0], s.x[1], s.x[2], s.x[3], p[0][0], p[0][1], p[0][2], p[0][3], p[1][1], p[1][2],
-            p[1][3], p[2][2], p[2][3], p[3][3],
-        ]) {
+        let (x, p) = (&s.x, &s.p);
+        if !all_finite!(
+            T, x[0], x[1], x[2], x[3], p[0][0], p[0][1], p[0][2], p[0][3], p[1][1], p[1][2],
+            p[1][3], p[2][2], p[2][3], p[3][3]
+        ) {
             return Err(EstimateError::Overflow { field: "nu" });
         }
         let (o, q, sc, f) = (&s.pose, &s.p_pose, &s.score, &s.offset);
-        if !all_finite(&[
+        if !all_finite!(
+            T,
             o[0],
             o[1],
             o[2],
@@ -557,8 +566,8 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             sc[2],
             f[0],
             f[1],
-            f[2],
-        ]) {
+            f[2]
+        ) {
             return Err(EstimateError::Overflow { field: "xi" });
         }
         // Commit: the small state, then this sample into the history.
@@ -663,12 +672,14 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut slipping = st.slipping;
         // Each wheel's P hᵀ, h P hᵀ and innovation against the prior: the first wheel
         // fused uses them as they are (nothing changed in between).
-        let mut prior = [([zero; 4], zero, zero); 3];
-        let mut use_wheel = [true; 3];
-        for i in 0..3 {
+        let against_prior = |i: usize| {
             let h = hrow(i);
             let (v, hph) = ph(&pm, &h);
-            let y = z[i] - dot4(&h, &x);
+            (v, hph, z.get(i).copied().unwrap_or(zero) - dot4(&h, &x))
+        };
+        let prior = [against_prior(0), against_prior(1), against_prior(2)];
+        let mut use_wheel = [true; 3];
+        for (i, &(_, hph, y)) in prior.iter().enumerate() {
             let nis = y / sqrt(hph + r_w);
             let prev = score[i];
             score[i] = prev + k * (nis - prev);
@@ -676,7 +687,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             if p.slip_detector {
                 use_wheel[i] = !(slipping[i] || nis.abs() > p.wheel_gate);
             }
-            prior[i] = (v, hph, y);
         }
         let mut fresh = true;
         for i in 0..3 {
@@ -784,7 +794,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let Some(s_inv) = s_mat.try_inverse() else {
             return rejected;
         };
-        let d2 = (y.transpose() * s_inv * y)[(0, 0)];
+        let d2 = quad3(&y, &s_inv);
         if !d2.is_finite() {
             return rejected;
         }
@@ -807,21 +817,35 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let r = Matrix3::from_diagonal(&sf.component_mul(&sf));
             (Matrix3::identity(), p_then - r)
         } else {
-            let g = p_then * s_inv;
-            (g, g * p_then)
+            let g = mul33(&p_then, &s_inv);
+            (g, mul33(&g, &p_then))
         };
-        let delta = gain * y;
-        let dp = (dp + dp.transpose()) * c::<T>(0.5);
-        if !(delta.iter().all(|v| v.is_finite()) && dp.iter().all(|v| v.is_finite())) {
+        let delta = mul3(&gain, &y);
+        let dp = symmetrised(&dp);
+        // (dp is symmetric bit for bit: its upper triangle stands for it.)
+        if !all_finite!(
+            T,
+            delta[0],
+            delta[1],
+            delta[2],
+            dp[(0, 0)],
+            dp[(0, 1)],
+            dp[(0, 2)],
+            dp[(1, 1)],
+            dp[(1, 2)],
+            dp[(2, 2)]
+        ) {
             return rejected;
         }
         let (px, py) = (pose_then[0], pose_then[1]);
+        // One turn for every sample: its sine and cosine once.
+        let turn = sin_cos(delta[2]);
         let correct = |pose: &mut Vector3<T>, cov: &mut Matrix3<T>| {
-            let (rx, ry) = rotate(delta[2], pose[0] - px, pose[1] - py);
+            let (rx, ry) = rotate_sc(turn, pose[0] - px, pose[1] - py);
             pose[0] = px + delta[0] + rx;
             pose[1] = py + delta[1] + ry;
             pose[2] += delta[2];
-            *cov = condition(&(*cov - dp), cov);
+            *cov = condition(cov, &dp);
         };
         for j in 0..=k {
             let i = idx(j);
@@ -884,32 +908,86 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     }
 }
 
-/// `p` with each variance kept at least 1 % of `prior`'s and each correlation below 0.999
-/// in magnitude: the subtraction of (E10) is exact at the fix's sample only, so at later
-/// samples it is kept a covariance this way.
-fn condition<T: Real>(p: &Matrix3<T>, prior: &Matrix3<T>) -> Matrix3<T> {
-    let mut out = *p;
+/// `prior − dp` with each variance kept at least 1 % of `prior`'s and each correlation
+/// below 0.999 in magnitude: the subtraction of (E10) is exact at the fix's sample only, so
+/// at later samples it is kept a covariance this way. (Each bound `0.999 √(pᵢᵢ pⱼⱼ)` serves
+/// both `(i, j)` and `(j, i)`: the product commutes, and the clamps leave the variances.)
+fn condition<T: Real>(prior: &Matrix3<T>, dp: &Matrix3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    let e = |m: &Matrix3<T>, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
+    let d = |i: usize, j: usize| e(prior, i, j) - e(dp, i, j);
     let floor = c::<T>(0.01);
-    for i in 0..3 {
-        let lo = prior[(i, i)] * floor;
-        if out[(i, i)] < lo || !out[(i, i)].is_finite() {
-            out[(i, i)] = lo;
+    let var = |i: usize| {
+        let (v, lo) = (d(i, i), e(prior, i, i) * floor);
+        if v < lo || !v.is_finite() {
+            lo
+        } else {
+            v
         }
-    }
+    };
+    let (v0, v1, v2) = (var(0), var(1), var(2));
     let lim = c::<T>(0.999);
-    for i in 0..3 {
-        for j in 0..3 {
-            if i != j {
-                let m = sqrt(out[(i, i)] * out[(j, j)]) * lim;
-                if out[(i, j)] > m {
-                    out[(i, j)] = m;
-                } else if out[(i, j)] < -m {
-                    out[(i, j)] = -m;
-                }
-            }
+    let clamp = |v: T, m: T| {
+        if v > m {
+            m
+        } else if v < -m {
+            -m
+        } else {
+            v
         }
-    }
-    out
+    };
+    let m01 = sqrt(v0 * v1) * lim;
+    let m02 = sqrt(v0 * v2) * lim;
+    let m12 = sqrt(v1 * v2) * lim;
+    Matrix3::new(
+        v0,
+        clamp(d(0, 1), m01),
+        clamp(d(0, 2), m02),
+        clamp(d(1, 0), m01),
+        v1,
+        clamp(d(1, 2), m12),
+        clamp(d(2, 0), m02),
+        clamp(d(2, 1), m12),
+        v2,
+    )
+}
+
+/// `A B` for 3×3 matrices, written out: each entry `Aᵢ₀B₀ⱼ + Aᵢ₁B₁ⱼ + Aᵢ₂B₂ⱼ` left to right,
+/// the bits of nalgebra's product.
+fn mul33<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    let e = |m: &Matrix3<T>, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
+    let ab = |i: usize, j: usize| {
+        e(a, i, 0) * e(b, 0, j) + e(a, i, 1) * e(b, 1, j) + e(a, i, 2) * e(b, 2, j)
+    };
+    Matrix3::new(
+        ab(0, 0),
+        ab(0, 1),
+        ab(0, 2),
+        ab(1, 0),
+        ab(1, 1),
+        ab(1, 2),
+        ab(2, 0),
+        ab(2, 1),
+        ab(2, 2),
+    )
+}
+
+/// `(M + Mᵀ) / 2` as nalgebra's `(m + m.transpose()) * 0.5` computes it.
+fn symmetrised<T: Real>(m: &Matrix3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    let half = c::<T>(0.5);
+    let e = |i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
+    let s = |i: usize, j: usize| (e(i, j) + e(j, i)) * half;
+    let (s01, s02, s12) = (s(0, 1), s(0, 2), s(1, 2));
+    Matrix3::new(s(0, 0), s01, s02, s01, s(1, 1), s12, s02, s12, s(2, 2))
+}
+
+/// `yᵀ S y` as nalgebra's `(y.transpose() * s * y)[(0, 0)]` computes it: the row `yᵀ S`
+/// first, each entry summed left to right.
+fn quad3<T: Real>(y: &Vector3<T>, s: &Matrix3<T>) -> T {
+    let r = tr_mul3(s, y);
+    r[0] * y[0] + r[1] * y[1] + r[2] * y[2]
 }
 
 /// `F_ξ P_ξ F_ξᵀ + diag(q)` of (E8), `F_ξ = [[1, 0, a], [0, 1, b], [0, 0, 1]]`: the bits
@@ -947,12 +1025,6 @@ fn propagate_pose_cov<T: Real>(p: &Matrix3<T>, a: T, b: T, q: &[T; 3]) -> Matrix
         r21 + z,
         r22 + q[2],
     )
-}
-
-/// `true` when every value is finite: `Σ 0 · v` is `±0` then, NaN otherwise.
-#[inline(always)]
-fn all_finite<T: Real, const K: usize>(v: &[T; K]) -> bool {
-    v.iter().fold(T::zero(), |s, &x| s + x * T::zero()) == T::zero()
 }
 
 /// `x = max(x, 0)` for a variance (NaN is left for the finiteness checks to refuse).
