@@ -787,10 +787,29 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         };
         let pose_then = Vector3::new(then[1], then[2], then[3]);
         let p_then = unpack(&[then[4], then[5], then[6], then[7], then[8], then[9]]);
-        let mut y = fix.xi - pose_then;
-        y[2] = wrap_pi(y[2]);
+        let y = Vector3::new(
+            fix.xi[0] - pose_then[0],
+            fix.xi[1] - pose_then[1],
+            wrap_pi(fix.xi[2] - pose_then[2]),
+        );
         let sf = self.params.fix_noise;
-        let s_mat = p_then + Matrix3::from_diagonal(&sf.component_mul(&sf));
+        // P_k + diag(σ_fix²), as the matrix sum computes it (`+ 0` off the diagonal).
+        let s_mat = {
+            let z = T::zero();
+            let e = |i: usize, j: usize| p_then.get((i, j)).copied().unwrap_or(z);
+            let r = |i: usize| sf.get(i).map_or(z, |v| *v * *v);
+            Matrix3::new(
+                e(0, 0) + r(0),
+                e(0, 1) + z,
+                e(0, 2) + z,
+                e(1, 0) + z,
+                e(1, 1) + r(1),
+                e(1, 2) + z,
+                e(2, 0) + z,
+                e(2, 1) + z,
+                e(2, 2) + r(2),
+            )
+        };
         let Some(s_inv) = s_mat.try_inverse() else {
             return rejected;
         };
@@ -840,34 +859,37 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let (px, py) = (pose_then[0], pose_then[1]);
         // One turn for every sample: its sine and cosine once.
         let turn = sin_cos(delta[2]);
-        let correct = |pose: &mut Vector3<T>, cov: &mut Matrix3<T>| {
-            let (rx, ry) = rotate_sc(turn, pose[0] - px, pose[1] - py);
-            pose[0] = px + delta[0] + rx;
-            pose[1] = py + delta[1] + ry;
-            pose[2] += delta[2];
-            *cov = condition(cov, &dp);
+        let move_pose = |x: T, y: T, th: T| {
+            let (rx, ry) = rotate_sc(turn, x - px, y - py);
+            (px + delta[0] + rx, py + delta[1] + ry, th + delta[2])
         };
+        // The stored samples' covariances are symmetric (kept packed): conditioned so.
+        let dp_packed = pack(&dp);
         for j in 0..=k {
             let i = idx(j);
             if let Some(e) = self.state.history.get_mut(i) {
-                let mut pose = Vector3::new(e[1], e[2], e[3]);
-                let mut cov = unpack(&[e[4], e[5], e[6], e[7], e[8], e[9]]);
-                correct(&mut pose, &mut cov);
-                e[1..4].copy_from_slice(pose.as_slice());
-                e[4..10].copy_from_slice(&pack(&cov));
+                let (x, y, th) = move_pose(e[1], e[2], e[3]);
+                let c = condition_packed(&[e[4], e[5], e[6], e[7], e[8], e[9]], &dp_packed);
+                *e = [e[0], x, y, th, c[0], c[1], c[2], c[3], c[4], c[5]];
             }
         }
-        let mut pose = self.state.pose;
-        let mut cov = self.state.p_pose;
-        correct(&mut pose, &mut cov);
+        let now = self.state.pose;
+        let (x, y, th) = move_pose(now[0], now[1], now[2]);
+        let pose = Vector3::new(x, y, th);
+        let mut cov = condition(&self.state.p_pose, &dp);
         for i in 0..3 {
             if let Some(v) = cov.get_mut((i, i)) {
                 floor_at_zero(v);
             }
         }
         if self.params.output_tau > T::zero() {
-            let off = self.state.offset - (pose - self.state.pose);
-            if off.iter().all(|v| v.is_finite()) {
+            let (o, was) = (&self.state.offset, &self.state.pose);
+            let off = Vector3::new(
+                o[0] - (pose[0] - was[0]),
+                o[1] - (pose[1] - was[1]),
+                o[2] - (pose[2] - was[2]),
+            );
+            if all_finite!(T, off[0], off[1], off[2]) {
                 self.state.offset = off;
             }
         }
@@ -916,40 +938,76 @@ fn condition<T: Real>(prior: &Matrix3<T>, dp: &Matrix3<T>) -> Matrix3<T> {
     let z = T::zero();
     let e = |m: &Matrix3<T>, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
     let d = |i: usize, j: usize| e(prior, i, j) - e(dp, i, j);
-    let floor = c::<T>(0.01);
-    let var = |i: usize| {
-        let (v, lo) = (d(i, i), e(prior, i, i) * floor);
-        if v < lo || !v.is_finite() {
-            lo
-        } else {
-            v
-        }
-    };
-    let (v0, v1, v2) = (var(0), var(1), var(2));
-    let lim = c::<T>(0.999);
-    let clamp = |v: T, m: T| {
-        if v > m {
-            m
-        } else if v < -m {
-            -m
-        } else {
-            v
-        }
-    };
-    let m01 = sqrt(v0 * v1) * lim;
-    let m02 = sqrt(v0 * v2) * lim;
-    let m12 = sqrt(v1 * v2) * lim;
+    let v0 = floor_variance(d(0, 0), e(prior, 0, 0));
+    let v1 = floor_variance(d(1, 1), e(prior, 1, 1));
+    let v2 = floor_variance(d(2, 2), e(prior, 2, 2));
+    let [m01, m02, m12] = correlation_bounds(v0, v1, v2);
     Matrix3::new(
         v0,
-        clamp(d(0, 1), m01),
-        clamp(d(0, 2), m02),
-        clamp(d(1, 0), m01),
+        clamp_abs(d(0, 1), m01),
+        clamp_abs(d(0, 2), m02),
+        clamp_abs(d(1, 0), m01),
         v1,
-        clamp(d(1, 2), m12),
-        clamp(d(2, 0), m02),
-        clamp(d(2, 1), m12),
+        clamp_abs(d(1, 2), m12),
+        clamp_abs(d(2, 0), m02),
+        clamp_abs(d(2, 1), m12),
         v2,
     )
+}
+
+/// [`condition`] of a symmetric `prior` and `dp`, both packed ([`pack`]): the packed
+/// result (`prior − dp` is symmetric bit for bit, and so is what [`condition`] makes of
+/// it, so the upper triangle is all of it).
+fn condition_packed<T: Real>(prior: &[T; 6], dp: &[T; 6]) -> [T; 6] {
+    let [p00, p01, p02, p11, p12, p22] = *prior;
+    let [d00, d01, d02, d11, d12, d22] = *dp;
+    let v0 = floor_variance(p00 - d00, p00);
+    let v1 = floor_variance(p11 - d11, p11);
+    let v2 = floor_variance(p22 - d22, p22);
+    let [m01, m02, m12] = correlation_bounds(v0, v1, v2);
+    [
+        v0,
+        clamp_abs(p01 - d01, m01),
+        clamp_abs(p02 - d02, m02),
+        v1,
+        clamp_abs(p12 - d12, m12),
+        v2,
+    ]
+}
+
+/// `v`, or 1 % of the variance before the correction, `prior`, when `v` is below that or
+/// not finite ([`condition`]).
+#[inline(always)]
+fn floor_variance<T: Real>(v: T, prior: T) -> T {
+    let lo = prior * c::<T>(0.01);
+    if v < lo || !v.is_finite() {
+        lo
+    } else {
+        v
+    }
+}
+
+/// `0.999 √(vᵢ vⱼ)` for (0, 1), (0, 2), (1, 2) ([`condition`]).
+#[inline(always)]
+fn correlation_bounds<T: Real>(v0: T, v1: T, v2: T) -> [T; 3] {
+    let lim = c::<T>(0.999);
+    [
+        sqrt(v0 * v1) * lim,
+        sqrt(v0 * v2) * lim,
+        sqrt(v1 * v2) * lim,
+    ]
+}
+
+/// `v` clamped to `[−m, m]` (`v` itself when it is within, or NaN).
+#[inline(always)]
+fn clamp_abs<T: Real>(v: T, m: T) -> T {
+    if v > m {
+        m
+    } else if v < -m {
+        -m
+    } else {
+        v
+    }
 }
 
 /// `A B` for 3×3 matrices, written out: each entry `Aᵢ₀B₀ⱼ + Aᵢ₁B₁ⱼ + Aᵢ₂B₂ⱼ` left to right,
