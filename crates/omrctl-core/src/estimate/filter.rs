@@ -28,13 +28,11 @@ pub fn diag4<T: Real>(d: [T; 4]) -> Mat4<T> {
     m
 }
 
-/// The rows of a [`Matrix3`].
-pub fn rows3<T: Real>(m: &Matrix3<T>) -> Rows3<T> {
-    [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ]
+/// Row `i` of a [`Matrix3`] (zeros past the last).
+#[inline(always)]
+pub fn row3<T: Real>(m: &Matrix3<T>, i: usize) -> [T; 3] {
+    let e = |j: usize| m.get((i, j)).copied().unwrap_or(T::zero());
+    [e(0), e(1), e(2)]
 }
 
 /// `0 + a₀b₀ + a₁b₁ + a₂b₂`, summed left to right from `+0`.
@@ -108,7 +106,7 @@ pub fn ph<T: Real>(p: &Mat4<T>, h: &[T; 4]) -> ([T; 4], T) {
 /// symmetrised): `K = P hᵀ / S`, `x += K y`, `P −= K h P`. The upper triangle is
 /// computed and mirrored, as the loop over `j ≥ i` did.
 #[inline(always)]
-pub fn kalman<T: Real>(x: &mut [T; 4], p: &mut Mat4<T>, phv: &[T; 4], hph: T, y: T, r: T) {
+pub fn scalar_update<T: Real>(x: &mut [T; 4], p: &mut Mat4<T>, phv: &[T; 4], hph: T, y: T, r: T) {
     let s = hph + r;
     if !crate::params::check::gt_zero(s) {
         return;
@@ -136,13 +134,6 @@ pub fn kalman<T: Real>(x: &mut [T; 4], p: &mut Mat4<T>, phv: &[T; 4], hph: T, y:
         [m02, m12, m22, m23],
         [m03, m13, m23, m33],
     ];
-}
-
-/// One scalar Kalman update with measurement row `h` ([`ph`] then [`kalman`]).
-#[inline(always)]
-pub fn scalar_update<T: Real>(x: &mut [T; 4], p: &mut Mat4<T>, h: &[T; 4], y: T, r: T) {
-    let (phv, hph) = ph(p, h);
-    kalman(x, p, &phv, hph, y, r);
 }
 
 /// Wraps an angle difference into `(−π, π]`.
@@ -179,7 +170,14 @@ pub fn unpack<T: Real>(v: &[T; 6]) -> Matrix3<T> {
 /// `R(θ) v` for the planar rotation of the first two components.
 #[inline(always)]
 pub fn rotate<T: Real>(theta: T, x: T, y: T) -> (T, T) {
-    rotate_sc(sin_cos(theta), x, y)
+    rotate_sc(sin_cos_of(theta), x, y)
+}
+
+/// `(sin θ, cos θ)`, out of line: the update takes it at three places, and one copy of
+/// `sin_cos_f32` in the flash is ≈ 220 bytes on a Cortex-M4F.
+#[inline(never)]
+pub fn sin_cos_of<T: Real>(theta: T) -> (T, T) {
+    sin_cos(theta)
 }
 
 /// [`rotate`] with `(sin θ, cos θ)` given.

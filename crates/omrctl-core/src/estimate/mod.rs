@@ -15,11 +15,11 @@ pub use params::EstimatorParams;
 
 use crate::error::ParamError;
 use crate::model::RobotModel;
-use crate::scalar::{c, mul3, sin_cos, sqrt, tr_mul3, Real};
+use crate::scalar::{c, mul3, sqrt, tr_mul3, Real};
 use core::fmt;
 use filter::{
-    diag4, dot4, kalman, pack, ph, predict_cov, rotate, rotate_sc, rows3, scalar_update, unpack,
-    wrap_pi, Mat4, Rows3,
+    diag4, dot4, pack, ph, predict_cov, rotate, rotate_sc, row3, scalar_update, sin_cos_of, unpack,
+    wrap_pi, Mat4,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -294,12 +294,12 @@ impl<T: Real, const N: usize> EstimatorState<T, N> {
 /// Constants derived once from the parameters and the model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Derived<T> {
-    /// `G = M⁻¹ r⁻¹ H₀ᵀ I_a`, the body-frame input gain of (E2), by rows.
-    g: Rows3<T>,
-    /// `D = M⁻¹ r⁻² H₀ᵀ I_b H₀`, the body-frame damping of (E2), by rows.
-    d: Rows3<T>,
+    /// `G = M⁻¹ r⁻¹ H₀ᵀ I_a`, the body-frame input gain of (E2).
+    g: Matrix3<T>,
+    /// `D = M⁻¹ r⁻² H₀ᵀ I_b H₀`, the body-frame damping of (E2).
+    d: Matrix3<T>,
     /// The wheel measurement rows `h_i = r⁻¹ (H₀)_i` of (E6) (the bias enters with 0).
-    h: Rows3<T>,
+    h: Matrix3<T>,
     /// One count in radians, `2π / N`.
     quantum: T,
 }
@@ -311,9 +311,9 @@ impl<T: Real> Derived<T> {
         let g = minv * h0.transpose() * Matrix3::from_diagonal(&m.a) / m.r;
         let d = minv * h0.transpose() * Matrix3::from_diagonal(&m.b) * h0 / (m.r * m.r);
         Self {
-            g: rows3(&g),
-            d: rows3(&d),
-            h: rows3(&(h0 / m.r)),
+            g,
+            d,
+            h: h0 / m.r,
             quantum: T::two_pi() / p.counts_per_rev,
         }
     }
@@ -620,17 +620,17 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut a = [[zero, w, ny], [-w, zero, -nx], [zero, zero, zero]];
         let model_u = if p.model_predictor { inp.u } else { None };
         let (sa, sal) = if let Some(u) = model_u {
-            let [g0, g1, g2] = &dv.g;
-            let [d0, d1, d2] = &dv.d;
+            let [g0, g1, g2] = [row3(&dv.g, 0), row3(&dv.g, 1), row3(&dv.g, 2)];
+            let [d0, d1, d2] = [row3(&dv.d, 0), row3(&dv.d, 1), row3(&dv.d, 2)];
             let (u0, u1, u2) = (u[0], u[1], u[2]);
             let mv = |m: &[T; 3], v0: T, v1: T, v2: T| m[0] * v0 + m[1] * v1 + m[2] * v2;
             let sub = |r: [T; 3], d: &[T; 3]| [r[0] - d[0], r[1] - d[1], r[2] - d[2]];
             acc = [
-                acc[0] + (mv(g0, u0, u1, u2) - mv(d0, nx, ny, w)),
-                acc[1] + (mv(g1, u0, u1, u2) - mv(d1, nx, ny, w)),
-                acc[2] + (mv(g2, u0, u1, u2) - mv(d2, nx, ny, w)),
+                acc[0] + (mv(&g0, u0, u1, u2) - mv(&d0, nx, ny, w)),
+                acc[1] + (mv(&g1, u0, u1, u2) - mv(&d1, nx, ny, w)),
+                acc[2] + (mv(&g2, u0, u1, u2) - mv(&d2, nx, ny, w)),
             ];
-            a = [sub(a[0], d0), sub(a[1], d1), sub(a[2], d2)];
+            a = [sub(a[0], &d0), sub(a[1], &d1), sub(a[2], &d2)];
             (p.accel_noise, p.yaw_accel_noise)
         } else {
             (p.free_accel_noise, p.free_yaw_accel_noise)
@@ -653,21 +653,26 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let hg = [zero, zero, one, one];
             let y = inp.gyro_z - dot4(&hg, &x);
             let r_g = p.gyro_noise * p.gyro_noise;
-            if p.slip_detector && st.slipping.iter().any(|f| *f) {
+            // (One update for both rows, each row's P hᵀ with its constants folded: the
+            // update's code once in the flash.)
+            let ((v, hph), r) = if p.slip_detector && st.slipping.iter().any(|f| *f) {
                 // While a wheel slips, the wheels cannot tell the bias: the gyro, its
                 // bias taken as known, measures ω alone (E5').
                 let ho = [zero, zero, one, zero];
-                let r_o = r_g + pm[3][3];
-                scalar_update(&mut x, &mut pm, &ho, y, r_o);
+                (ph(&pm, &ho), r_g + pm[3][3])
             } else {
-                scalar_update(&mut x, &mut pm, &hg, y, r_g);
-            }
+                (ph(&pm, &hg), r_g)
+            };
+            scalar_update(&mut x, &mut pm, &v, hph, y, r);
         }
         // (E6)–(E7): the wheels, scored against the same prior, then fused one by one.
         let qr = dv.quantum / dt;
         let r_w = qr * qr / c(6.0) + p.wheel_rate_noise * p.wheel_rate_noise;
         let k = dt / (p.slip_tau + dt);
-        let hrow = |i: usize| dv.h.get(i).map_or([zero; 4], |h| [h[0], h[1], h[2], zero]);
+        let hrow = |i: usize| {
+            let h = row3(&dv.h, i);
+            [h[0], h[1], h[2], zero]
+        };
         let mut score: [T; 3] = st.score.into();
         let mut slipping = st.slipping;
         // Each wheel's P hᵀ, h P hᵀ and innovation against the prior: the first wheel
@@ -677,7 +682,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let (v, hph) = ph(&pm, &h);
             (v, hph, z.get(i).copied().unwrap_or(zero) - dot4(&h, &x))
         };
-        let prior = [against_prior(0), against_prior(1), against_prior(2)];
+        let prior: [_; 3] = core::array::from_fn(against_prior);
         let mut use_wheel = [true; 3];
         for (i, &(_, hph, y)) in prior.iter().enumerate() {
             let nis = y / sqrt(hph + r_w);
@@ -689,17 +694,17 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             }
         }
         let mut fresh = true;
-        for i in 0..3 {
+        for (i, &(v, hph, y)) in prior.iter().enumerate() {
             if use_wheel[i] {
-                let h = hrow(i);
-                if fresh {
-                    let (v, hph, y) = prior[i];
-                    kalman(&mut x, &mut pm, &v, hph, y, r_w);
-                    fresh = false;
+                let (v, hph, y) = if fresh {
+                    (v, hph, y)
                 } else {
-                    let y = z[i] - dot4(&h, &x);
-                    scalar_update(&mut x, &mut pm, &h, y, r_w);
-                }
+                    let h = hrow(i);
+                    let (v, hph) = ph(&pm, &h);
+                    (v, hph, z[i] - dot4(&h, &x))
+                };
+                scalar_update(&mut x, &mut pm, &v, hph, y, r_w);
+                fresh = false;
             }
         }
         // (E8): the pose, by the midpoint rule.
@@ -858,7 +863,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         }
         let (px, py) = (pose_then[0], pose_then[1]);
         // One turn for every sample: its sine and cosine once.
-        let turn = sin_cos(delta[2]);
+        let turn = sin_cos_of(delta[2]);
         let move_pose = |x: T, y: T, th: T| {
             let (rx, ry) = rotate_sc(turn, x - px, y - py);
             (px + delta[0] + rx, py + delta[1] + ry, th + delta[2])
@@ -1011,7 +1016,8 @@ fn clamp_abs<T: Real>(v: T, m: T) -> T {
 }
 
 /// `A B` for 3×3 matrices, written out: each entry `Aᵢ₀B₀ⱼ + Aᵢ₁B₁ⱼ + Aᵢ₂B₂ⱼ` left to right,
-/// the bits of nalgebra's product.
+/// the bits of nalgebra's product. (Out of line: a fix takes two, and the flash one copy.)
+#[inline(never)]
 fn mul33<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
     let z = T::zero();
     let e = |m: &Matrix3<T>, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
