@@ -15,9 +15,12 @@ pub use params::EstimatorParams;
 
 use crate::error::ParamError;
 use crate::model::RobotModel;
-use crate::scalar::{c, sqrt, Real};
+use crate::scalar::{c, mul3, sqrt, tr_mul3, Real};
 use core::fmt;
-use filter::{diag4, dot4, pack, ph, predict_cov, rotate, scalar_update, unpack, wrap_pi, Mat4};
+use filter::{
+    diag4, dot4, pack, ph, predict_cov, rotate, rotate_sc, row3, scalar_update, sin_cos_of, unpack,
+    wrap_pi, Mat4,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// The samples of past poses kept for delayed fusion by [`DefaultEstimator`]: 64, which
@@ -295,8 +298,8 @@ struct Derived<T> {
     g: Matrix3<T>,
     /// `D = M⁻¹ r⁻² H₀ᵀ I_b H₀`, the body-frame damping of (E2).
     d: Matrix3<T>,
-    /// The wheel measurement rows `h_i = r⁻¹ (H₀)_i` of (E6), with 0 for the bias.
-    h: [[T; 4]; 3],
+    /// The wheel measurement rows `h_i = r⁻¹ (H₀)_i` of (E6) (the bias enters with 0).
+    h: Matrix3<T>,
     /// One count in radians, `2π / N`.
     quantum: T,
 }
@@ -307,16 +310,10 @@ impl<T: Real> Derived<T> {
         let minv = Matrix3::from_diagonal(&m.inv_mass());
         let g = minv * h0.transpose() * Matrix3::from_diagonal(&m.a) / m.r;
         let d = minv * h0.transpose() * Matrix3::from_diagonal(&m.b) * h0 / (m.r * m.r);
-        let mut h = [[T::zero(); 4]; 3];
-        for (i, row) in h.iter_mut().enumerate() {
-            for j in 0..3 {
-                row[j] = h0[(i, j)] / m.r;
-            }
-        }
         Self {
             g,
             d,
-            h,
+            h: h0 / m.r,
             quantum: T::two_pi() / p.counts_per_rev,
         }
     }
@@ -352,6 +349,14 @@ struct Filter<T> {
     score: Vector3<T>,
     slipping: [bool; 3],
     offset: Vector3<T>,
+}
+
+/// `true` when every value (of type `$t`) is finite: `0 + Σ 0 · v` is `±0` then, NaN
+/// otherwise (written out: a loop over an array would be one on the Cortex-M4F).
+macro_rules! all_finite {
+    ($t:ty, $($v:expr),+ $(,)?) => {
+        (<$t>::zero() $(+ $v * <$t>::zero())+) == <$t>::zero()
+    };
 }
 
 /// What fusing a fix did.
@@ -494,10 +499,17 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         self.check_input(inp, first)?;
         let dt = if first { T::zero() } else { inp.dt };
         // Encoder increments, wrap-safe (E6).
-        let mut z = Vector3::zeros();
+        let mut z = [T::zero(); 3];
         if !first {
             for (i, f) in COUNTS.iter().enumerate() {
-                let d = inp.counts[i].wrapping_sub(self.state.counts_prev[i]) as i32;
+                let (Some(&now), Some(&before), Some(zi)) = (
+                    inp.counts.get(i),
+                    self.state.counts_prev.get(i),
+                    z.get_mut(i),
+                ) else {
+                    continue;
+                };
+                let d = now.wrapping_sub(before) as i32;
                 let rate = c::<T>(f64::from(d)) * self.derived.quantum / dt;
                 if rate.abs() > self.params.omega_max || !rate.is_finite() {
                     return Err(EstimateError::OutOfRange {
@@ -505,45 +517,57 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                         reason: "implies a wheel faster than omega_max since the previous update",
                     });
                 }
-                z[i] = rate;
+                *zi = rate;
             }
         }
-        // The filter's part of the state, worked on aside (the history is not copied):
-        // committed only once every value is finite, so a refused update changes nothing.
-        let st = &self.state;
-        let mut s = Filter {
-            x: st.x,
-            p: st.p,
-            pose: st.pose,
-            p_pose: st.p_pose,
-            score: st.score,
-            slipping: st.slipping,
-            offset: st.offset,
+        // The filter's part of the state, computed aside from the state (the history is
+        // not copied): committed only once every value is finite, so a refused update
+        // changes nothing.
+        let s = if first {
+            let st = &self.state;
+            Filter {
+                x: st.x,
+                p: st.p,
+                pose: st.pose,
+                p_pose: st.p_pose,
+                score: st.score,
+                slipping: st.slipping,
+                offset: st.offset,
+            }
+        } else {
+            self.propagate(inp, &z, dt)
         };
-        if !first {
-            self.propagate(&mut s, inp, &z, dt);
-            // Sequential scalar updates can round a variance below zero; a variance is
-            // never negative, and a state with one would not restore.
-            for i in 0..4 {
-                if let Some(v) = s.p.get_mut(i).and_then(|r| r.get_mut(i)) {
-                    floor_at_zero(v);
-                }
-            }
-            for i in 0..3 {
-                if let Some(v) = s.p_pose.get_mut((i, i)) {
-                    floor_at_zero(v);
-                }
-            }
-        }
-        let fin = |v: &[T]| v.iter().all(|x| x.is_finite());
-        if !(fin(&s.x) && s.p.iter().all(|r| fin(r))) {
+        // P is symmetric as propagated (written so), so its upper triangle stands for it
+        // (and a committed state is finite).
+        let (x, p) = (&s.x, &s.p);
+        if !all_finite!(
+            T, x[0], x[1], x[2], x[3], p[0][0], p[0][1], p[0][2], p[0][3], p[1][1], p[1][2],
+            p[1][3], p[2][2], p[2][3], p[3][3]
+        ) {
             return Err(EstimateError::Overflow { field: "nu" });
         }
-        if !(fin(s.pose.as_slice())
-            && fin(s.p_pose.as_slice())
-            && fin(s.score.as_slice())
-            && fin(s.offset.as_slice()))
-        {
+        let (o, q, sc, f) = (&s.pose, &s.p_pose, &s.score, &s.offset);
+        if !all_finite!(
+            T,
+            o[0],
+            o[1],
+            o[2],
+            q[(0, 0)],
+            q[(1, 0)],
+            q[(2, 0)],
+            q[(0, 1)],
+            q[(1, 1)],
+            q[(2, 1)],
+            q[(0, 2)],
+            q[(1, 2)],
+            q[(2, 2)],
+            sc[0],
+            sc[1],
+            sc[2],
+            f[0],
+            f[1],
+            f[2]
+        ) {
             return Err(EstimateError::Overflow { field: "xi" });
         }
         // Commit: the small state, then this sample into the history.
@@ -554,9 +578,10 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             (st.head as usize + 1) % N
         };
         if let Some(slot) = st.history.get_mut(head) {
-            slot[0] = dt;
-            slot[1..4].copy_from_slice(s.pose.as_slice());
-            slot[4..10].copy_from_slice(&pack(&s.p_pose));
+            let c = pack(&s.p_pose);
+            *slot = [
+                dt, s.pose[0], s.pose[1], s.pose[2], c[0], c[1], c[2], c[3], c[4], c[5],
+            ];
         }
         st.x = s.x;
         st.p = s.p;
@@ -581,114 +606,149 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         Ok(self.output(&z, dt, &fix))
     }
 
-    /// (E2)–(E8): predict, the gyro and wheel updates, the slip scores, the pose.
-    fn propagate(&self, s: &mut Filter<T>, inp: &EstimatorInput<T>, z: &Vector3<T>, dt: T) {
+    /// (E2)–(E8) from the committed state: predict, the gyro and wheel updates, the slip
+    /// scores, the pose; the variances floored at zero.
+    fn propagate(&self, inp: &EstimatorInput<T>, z: &[T; 3], dt: T) -> Filter<T> {
         let p = &self.params;
         let dv = &self.derived;
-        let nu = Vector3::new(s.x[0], s.x[1], s.x[2]);
-        let w = s.x[2];
+        let st = &self.state;
+        let (zero, one) = (T::zero(), T::one());
+        let [nx, ny, w, bias] = st.x;
+        // (E2)/(E3): the body-frame acceleration and its Jacobian A (as the matrix sums
+        // `acc + (G u − D ν)`, `A − D`, `I + A dt` compute them, element by element).
+        let mut acc = [w * ny, -w * nx, zero];
+        let mut a = [[zero, w, ny], [-w, zero, -nx], [zero, zero, zero]];
         let model_u = if p.model_predictor { inp.u } else { None };
-        // (E2)/(E3): the body-frame acceleration and its Jacobian.
-        let mut acc = Vector3::new(w * nu[1], -w * nu[0], T::zero());
-        let mut a = Matrix3::new(
-            T::zero(),
-            w,
-            nu[1], //
-            -w,
-            T::zero(),
-            -nu[0], //
-            T::zero(),
-            T::zero(),
-            T::zero(),
-        );
         let (sa, sal) = if let Some(u) = model_u {
-            acc += dv.g * u - dv.d * nu;
-            a -= dv.d;
+            let [g0, g1, g2] = [row3(&dv.g, 0), row3(&dv.g, 1), row3(&dv.g, 2)];
+            let [d0, d1, d2] = [row3(&dv.d, 0), row3(&dv.d, 1), row3(&dv.d, 2)];
+            let (u0, u1, u2) = (u[0], u[1], u[2]);
+            let mv = |m: &[T; 3], v0: T, v1: T, v2: T| m[0] * v0 + m[1] * v1 + m[2] * v2;
+            let sub = |r: [T; 3], d: &[T; 3]| [r[0] - d[0], r[1] - d[1], r[2] - d[2]];
+            acc = [
+                acc[0] + (mv(&g0, u0, u1, u2) - mv(&d0, nx, ny, w)),
+                acc[1] + (mv(&g1, u0, u1, u2) - mv(&d1, nx, ny, w)),
+                acc[2] + (mv(&g2, u0, u1, u2) - mv(&d2, nx, ny, w)),
+            ];
+            a = [sub(a[0], &d0), sub(a[1], &d1), sub(a[2], &d2)];
             (p.accel_noise, p.yaw_accel_noise)
         } else {
             (p.free_accel_noise, p.free_yaw_accel_noise)
         };
-        let f3 = Matrix3::identity() + a * dt;
+        let f3 = [
+            [one + a[0][0] * dt, zero + a[0][1] * dt, zero + a[0][2] * dt],
+            [zero + a[1][0] * dt, one + a[1][1] * dt, zero + a[1][2] * dt],
+            [zero + a[2][0] * dt, zero + a[2][1] * dt, one + a[2][2] * dt],
+        ];
         let q = [
             sa * sa * dt,
             sa * sa * dt,
             sal * sal * dt,
             p.gyro_bias_walk * p.gyro_bias_walk * dt,
         ];
-        for i in 0..3 {
-            s.x[i] += acc[i] * dt;
-        }
-        s.p = predict_cov(&s.p, &f3, q);
+        let mut x = [nx + acc[0] * dt, ny + acc[1] * dt, w + acc[2] * dt, bias];
+        let mut pm = predict_cov(&st.p, &f3, &q);
         // (E5): the gyro, ω + b.
         if p.use_gyro {
-            let hg = [T::zero(), T::zero(), T::one(), T::one()];
-            let y = inp.gyro_z - dot4(&hg, &s.x);
+            let hg = [zero, zero, one, one];
+            let y = inp.gyro_z - dot4(&hg, &x);
             let r_g = p.gyro_noise * p.gyro_noise;
-            if p.slip_detector && s.slipping.iter().any(|f| *f) {
+            // (One update for both rows, each row's P hᵀ with its constants folded: the
+            // update's code once in the flash.)
+            let ((v, hph), r) = if p.slip_detector && st.slipping.iter().any(|f| *f) {
                 // While a wheel slips, the wheels cannot tell the bias: the gyro, its
                 // bias taken as known, measures ω alone (E5').
-                let ho = [T::zero(), T::zero(), T::one(), T::zero()];
-                let r_o = r_g + s.p[3][3];
-                scalar_update(&mut s.x, &mut s.p, &ho, y, r_o);
+                let ho = [zero, zero, one, zero];
+                (ph(&pm, &ho), r_g + pm[3][3])
             } else {
-                scalar_update(&mut s.x, &mut s.p, &hg, y, r_g);
-            }
+                (ph(&pm, &hg), r_g)
+            };
+            scalar_update(&mut x, &mut pm, &v, hph, y, r);
         }
         // (E6)–(E7): the wheels, scored against the same prior, then fused one by one.
         let qr = dv.quantum / dt;
         let r_w = qr * qr / c(6.0) + p.wheel_rate_noise * p.wheel_rate_noise;
         let k = dt / (p.slip_tau + dt);
+        let hrow = |i: usize| {
+            let h = row3(&dv.h, i);
+            [h[0], h[1], h[2], zero]
+        };
+        let mut score: [T; 3] = st.score.into();
+        let mut slipping = st.slipping;
+        // Each wheel's P hᵀ, h P hᵀ and innovation against the prior: the first wheel
+        // fused uses them as they are (nothing changed in between).
+        let against_prior = |i: usize| {
+            let h = hrow(i);
+            let (v, hph) = ph(&pm, &h);
+            (v, hph, z.get(i).copied().unwrap_or(zero) - dot4(&h, &x))
+        };
+        let prior: [_; 3] = core::array::from_fn(against_prior);
         let mut use_wheel = [true; 3];
-        let mut fails = [false; 3];
-        for i in 0..3 {
-            let (_, hph) = ph(&s.p, &dv.h[i]);
-            let nis = (z[i] - dot4(&dv.h[i], &s.x)) / sqrt(hph + r_w);
-            let prev = s.score[i];
-            s.score[i] = prev + k * (nis - prev);
-            s.slipping[i] = s.score[i].abs() > p.slip_threshold;
-            fails[i] = s.slipping[i] || nis.abs() > p.wheel_gate;
-        }
-        if p.slip_detector {
-            for i in 0..3 {
-                use_wheel[i] = !fails[i];
+        for (i, &(_, hph, y)) in prior.iter().enumerate() {
+            let nis = y / sqrt(hph + r_w);
+            let prev = score[i];
+            score[i] = prev + k * (nis - prev);
+            slipping[i] = score[i].abs() > p.slip_threshold;
+            if p.slip_detector {
+                use_wheel[i] = !(slipping[i] || nis.abs() > p.wheel_gate);
             }
         }
-        for i in 0..3 {
+        let mut fresh = true;
+        for (i, &(v, hph, y)) in prior.iter().enumerate() {
             if use_wheel[i] {
-                let y = z[i] - dot4(&dv.h[i], &s.x);
-                scalar_update(&mut s.x, &mut s.p, &dv.h[i], y, r_w);
+                let (v, hph, y) = if fresh {
+                    (v, hph, y)
+                } else {
+                    let h = hrow(i);
+                    let (v, hph) = ph(&pm, &h);
+                    (v, hph, z[i] - dot4(&h, &x))
+                };
+                scalar_update(&mut x, &mut pm, &v, hph, y, r_w);
+                fresh = false;
             }
         }
         // (E8): the pose, by the midpoint rule.
         let half = c::<T>(0.5);
-        let w = s.x[2];
-        let th_mid = s.pose[2] + half * dt * w;
-        let (vx, vy) = rotate(th_mid, s.x[0], s.x[1]);
-        s.pose[0] += dt * vx;
-        s.pose[1] += dt * vy;
-        s.pose[2] += dt * w;
-        let fp = Matrix3::new(
-            T::one(),
-            T::zero(),
-            -dt * vy, //
-            T::zero(),
-            T::one(),
-            dt * vx, //
-            T::zero(),
-            T::zero(),
-            T::one(),
+        let w = x[2];
+        let th_mid = st.pose[2] + half * dt * w;
+        let (vx, vy) = rotate(th_mid, x[0], x[1]);
+        let pose = Vector3::new(
+            st.pose[0] + dt * vx,
+            st.pose[1] + dt * vy,
+            st.pose[2] + dt * w,
         );
         let pw = p.pose_walk;
-        let vxy = half * (s.p[0][0] + s.p[1][1]) * dt * dt;
-        let qp = Vector3::new(
+        let vxy = half * (pm[0][0] + pm[1][1]) * dt * dt;
+        let qp = [
             pw[0] * pw[0] * dt + vxy,
             pw[1] * pw[1] * dt + vxy,
-            pw[2] * pw[2] * dt + s.p[2][2] * dt * dt,
-        );
-        s.p_pose = fp * s.p_pose * fp.transpose() + Matrix3::from_diagonal(&qp);
+            pw[2] * pw[2] * dt + pm[2][2] * dt * dt,
+        ];
+        let mut p_pose = propagate_pose_cov(&st.p_pose, -dt * vy, dt * vx, &qp);
         // (E11): the output's lag behind the fixes' corrections decays.
         let keep = p.output_tau / (p.output_tau + dt);
-        s.offset *= keep;
+        let offset = st.offset * keep;
+        // Sequential scalar updates can round a variance below zero; a variance is never
+        // negative, and a state with one would not restore.
+        for (i, r) in pm.iter_mut().enumerate() {
+            if let Some(v) = r.get_mut(i) {
+                floor_at_zero(v);
+            }
+        }
+        for i in 0..3 {
+            if let Some(v) = p_pose.get_mut((i, i)) {
+                floor_at_zero(v);
+            }
+        }
+        Filter {
+            x,
+            p: pm,
+            pose,
+            p_pose,
+            score: score.into(),
+            slipping,
+            offset,
+        }
     }
 
     /// (E9)–(E10): fuse `fix` at the stored sample nearest its time, then carry the
@@ -732,14 +792,33 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         };
         let pose_then = Vector3::new(then[1], then[2], then[3]);
         let p_then = unpack(&[then[4], then[5], then[6], then[7], then[8], then[9]]);
-        let mut y = fix.xi - pose_then;
-        y[2] = wrap_pi(y[2]);
+        let y = Vector3::new(
+            fix.xi[0] - pose_then[0],
+            fix.xi[1] - pose_then[1],
+            wrap_pi(fix.xi[2] - pose_then[2]),
+        );
         let sf = self.params.fix_noise;
-        let s_mat = p_then + Matrix3::from_diagonal(&sf.component_mul(&sf));
+        // P_k + diag(σ_fix²), as the matrix sum computes it (`+ 0` off the diagonal).
+        let s_mat = {
+            let z = T::zero();
+            let e = |i: usize, j: usize| p_then.get((i, j)).copied().unwrap_or(z);
+            let r = |i: usize| sf.get(i).map_or(z, |v| *v * *v);
+            Matrix3::new(
+                e(0, 0) + r(0),
+                e(0, 1) + z,
+                e(0, 2) + z,
+                e(1, 0) + z,
+                e(1, 1) + r(1),
+                e(1, 2) + z,
+                e(2, 0) + z,
+                e(2, 1) + z,
+                e(2, 2) + r(2),
+            )
+        };
         let Some(s_inv) = s_mat.try_inverse() else {
             return rejected;
         };
-        let d2 = (y.transpose() * s_inv * y)[(0, 0)];
+        let d2 = quad3(&y, &s_inv);
         if !d2.is_finite() {
             return rejected;
         }
@@ -762,43 +841,60 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             let r = Matrix3::from_diagonal(&sf.component_mul(&sf));
             (Matrix3::identity(), p_then - r)
         } else {
-            let g = p_then * s_inv;
-            (g, g * p_then)
+            let g = mul33(&p_then, &s_inv);
+            (g, mul33(&g, &p_then))
         };
-        let delta = gain * y;
-        let dp = (dp + dp.transpose()) * c::<T>(0.5);
-        if !(delta.iter().all(|v| v.is_finite()) && dp.iter().all(|v| v.is_finite())) {
+        let delta = mul3(&gain, &y);
+        let dp = symmetrised(&dp);
+        // (dp is symmetric bit for bit: its upper triangle stands for it.)
+        if !all_finite!(
+            T,
+            delta[0],
+            delta[1],
+            delta[2],
+            dp[(0, 0)],
+            dp[(0, 1)],
+            dp[(0, 2)],
+            dp[(1, 1)],
+            dp[(1, 2)],
+            dp[(2, 2)]
+        ) {
             return rejected;
         }
         let (px, py) = (pose_then[0], pose_then[1]);
-        let correct = |pose: &mut Vector3<T>, cov: &mut Matrix3<T>| {
-            let (rx, ry) = rotate(delta[2], pose[0] - px, pose[1] - py);
-            pose[0] = px + delta[0] + rx;
-            pose[1] = py + delta[1] + ry;
-            pose[2] += delta[2];
-            *cov = condition(&(*cov - dp), cov);
+        // One turn for every sample: its sine and cosine once.
+        let turn = sin_cos_of(delta[2]);
+        let move_pose = |x: T, y: T, th: T| {
+            let (rx, ry) = rotate_sc(turn, x - px, y - py);
+            (px + delta[0] + rx, py + delta[1] + ry, th + delta[2])
         };
+        // The stored samples' covariances are symmetric (kept packed): conditioned so.
+        let dp_packed = pack(&dp);
         for j in 0..=k {
             let i = idx(j);
             if let Some(e) = self.state.history.get_mut(i) {
-                let mut pose = Vector3::new(e[1], e[2], e[3]);
-                let mut cov = unpack(&[e[4], e[5], e[6], e[7], e[8], e[9]]);
-                correct(&mut pose, &mut cov);
-                e[1..4].copy_from_slice(pose.as_slice());
-                e[4..10].copy_from_slice(&pack(&cov));
+                let (x, y, th) = move_pose(e[1], e[2], e[3]);
+                let c = condition_packed(&[e[4], e[5], e[6], e[7], e[8], e[9]], &dp_packed);
+                *e = [e[0], x, y, th, c[0], c[1], c[2], c[3], c[4], c[5]];
             }
         }
-        let mut pose = self.state.pose;
-        let mut cov = self.state.p_pose;
-        correct(&mut pose, &mut cov);
+        let now = self.state.pose;
+        let (x, y, th) = move_pose(now[0], now[1], now[2]);
+        let pose = Vector3::new(x, y, th);
+        let mut cov = condition(&self.state.p_pose, &dp);
         for i in 0..3 {
             if let Some(v) = cov.get_mut((i, i)) {
                 floor_at_zero(v);
             }
         }
         if self.params.output_tau > T::zero() {
-            let off = self.state.offset - (pose - self.state.pose);
-            if off.iter().all(|v| v.is_finite()) {
+            let (o, was) = (&self.state.offset, &self.state.pose);
+            let off = Vector3::new(
+                o[0] - (pose[0] - was[0]),
+                o[1] - (pose[1] - was[1]),
+                o[2] - (pose[2] - was[2]),
+            );
+            if all_finite!(T, off[0], off[1], off[2]) {
                 self.state.offset = off;
             }
         }
@@ -813,7 +909,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         }
     }
 
-    fn output(&self, z: &Vector3<T>, dt: T, fix: &FixResult<T>) -> EstimatorOutput<T> {
+    fn output(&self, z: &[T; 3], dt: T, fix: &FixResult<T>) -> EstimatorOutput<T> {
         let s = &self.state;
         let (vx, vy) = rotate(s.pose[2], s.x[0], s.x[1]);
         let sd = |v: T| if v > T::zero() { sqrt(v) } else { T::zero() };
@@ -821,7 +917,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             xi: s.pose + s.offset,
             xi_dot: Vector3::new(vx, vy, s.x[2]),
             nu: Vector3::new(s.x[0], s.x[1], s.x[2]),
-            wheel_speeds: *z,
+            wheel_speeds: Vector3::from(*z),
             slip: s.score.map(|v| v.abs()),
             slipping: s.slipping,
             gyro_bias: s.x[3],
@@ -839,32 +935,160 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     }
 }
 
-/// `p` with each variance kept at least 1 % of `prior`'s and each correlation below 0.999
-/// in magnitude: the subtraction of (E10) is exact at the fix's sample only, so at later
-/// samples it is kept a covariance this way.
-fn condition<T: Real>(p: &Matrix3<T>, prior: &Matrix3<T>) -> Matrix3<T> {
-    let mut out = *p;
-    let floor = c::<T>(0.01);
-    for i in 0..3 {
-        let lo = prior[(i, i)] * floor;
-        if out[(i, i)] < lo || !out[(i, i)].is_finite() {
-            out[(i, i)] = lo;
-        }
+/// `prior − dp` with each variance kept at least 1 % of `prior`'s and each correlation
+/// below 0.999 in magnitude: the subtraction of (E10) is exact at the fix's sample only, so
+/// at later samples it is kept a covariance this way. (Each bound `0.999 √(pᵢᵢ pⱼⱼ)` serves
+/// both `(i, j)` and `(j, i)`: the product commutes, and the clamps leave the variances.)
+fn condition<T: Real>(prior: &Matrix3<T>, dp: &Matrix3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    let e = |m: &Matrix3<T>, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
+    let d = |i: usize, j: usize| e(prior, i, j) - e(dp, i, j);
+    let v0 = floor_variance(d(0, 0), e(prior, 0, 0));
+    let v1 = floor_variance(d(1, 1), e(prior, 1, 1));
+    let v2 = floor_variance(d(2, 2), e(prior, 2, 2));
+    let [m01, m02, m12] = correlation_bounds(v0, v1, v2);
+    Matrix3::new(
+        v0,
+        clamp_abs(d(0, 1), m01),
+        clamp_abs(d(0, 2), m02),
+        clamp_abs(d(1, 0), m01),
+        v1,
+        clamp_abs(d(1, 2), m12),
+        clamp_abs(d(2, 0), m02),
+        clamp_abs(d(2, 1), m12),
+        v2,
+    )
+}
+
+/// [`condition`] of a symmetric `prior` and `dp`, both packed ([`pack`]): the packed
+/// result (`prior − dp` is symmetric bit for bit, and so is what [`condition`] makes of
+/// it, so the upper triangle is all of it).
+fn condition_packed<T: Real>(prior: &[T; 6], dp: &[T; 6]) -> [T; 6] {
+    let [p00, p01, p02, p11, p12, p22] = *prior;
+    let [d00, d01, d02, d11, d12, d22] = *dp;
+    let v0 = floor_variance(p00 - d00, p00);
+    let v1 = floor_variance(p11 - d11, p11);
+    let v2 = floor_variance(p22 - d22, p22);
+    let [m01, m02, m12] = correlation_bounds(v0, v1, v2);
+    [
+        v0,
+        clamp_abs(p01 - d01, m01),
+        clamp_abs(p02 - d02, m02),
+        v1,
+        clamp_abs(p12 - d12, m12),
+        v2,
+    ]
+}
+
+/// `v`, or 1 % of the variance before the correction, `prior`, when `v` is below that or
+/// not finite ([`condition`]).
+#[inline(always)]
+fn floor_variance<T: Real>(v: T, prior: T) -> T {
+    let lo = prior * c::<T>(0.01);
+    if v < lo || !v.is_finite() {
+        lo
+    } else {
+        v
     }
+}
+
+/// `0.999 √(vᵢ vⱼ)` for (0, 1), (0, 2), (1, 2) ([`condition`]).
+#[inline(always)]
+fn correlation_bounds<T: Real>(v0: T, v1: T, v2: T) -> [T; 3] {
     let lim = c::<T>(0.999);
-    for i in 0..3 {
-        for j in 0..3 {
-            if i != j {
-                let m = sqrt(out[(i, i)] * out[(j, j)]) * lim;
-                if out[(i, j)] > m {
-                    out[(i, j)] = m;
-                } else if out[(i, j)] < -m {
-                    out[(i, j)] = -m;
-                }
-            }
-        }
+    [
+        sqrt(v0 * v1) * lim,
+        sqrt(v0 * v2) * lim,
+        sqrt(v1 * v2) * lim,
+    ]
+}
+
+/// `v` clamped to `[−m, m]` (`v` itself when it is within, or NaN).
+#[inline(always)]
+fn clamp_abs<T: Real>(v: T, m: T) -> T {
+    if v > m {
+        m
+    } else if v < -m {
+        -m
+    } else {
+        v
     }
-    out
+}
+
+/// `A B` for 3×3 matrices, written out: each entry `Aᵢ₀B₀ⱼ + Aᵢ₁B₁ⱼ + Aᵢ₂B₂ⱼ` left to right,
+/// the bits of nalgebra's product. (Out of line: a fix takes two, and the flash one copy.)
+#[inline(never)]
+fn mul33<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    let e = |m: &Matrix3<T>, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
+    let ab = |i: usize, j: usize| {
+        e(a, i, 0) * e(b, 0, j) + e(a, i, 1) * e(b, 1, j) + e(a, i, 2) * e(b, 2, j)
+    };
+    Matrix3::new(
+        ab(0, 0),
+        ab(0, 1),
+        ab(0, 2),
+        ab(1, 0),
+        ab(1, 1),
+        ab(1, 2),
+        ab(2, 0),
+        ab(2, 1),
+        ab(2, 2),
+    )
+}
+
+/// `(M + Mᵀ) / 2` as nalgebra's `(m + m.transpose()) * 0.5` computes it.
+fn symmetrised<T: Real>(m: &Matrix3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    let half = c::<T>(0.5);
+    let e = |i: usize, j: usize| m.get((i, j)).copied().unwrap_or(z);
+    let s = |i: usize, j: usize| (e(i, j) + e(j, i)) * half;
+    let (s01, s02, s12) = (s(0, 1), s(0, 2), s(1, 2));
+    Matrix3::new(s(0, 0), s01, s02, s01, s(1, 1), s12, s02, s12, s(2, 2))
+}
+
+/// `yᵀ S y` as nalgebra's `(y.transpose() * s * y)[(0, 0)]` computes it: the row `yᵀ S`
+/// first, each entry summed left to right.
+fn quad3<T: Real>(y: &Vector3<T>, s: &Matrix3<T>) -> T {
+    let r = tr_mul3(s, y);
+    r[0] * y[0] + r[1] * y[1] + r[2] * y[2]
+}
+
+/// `F_ξ P_ξ F_ξᵀ + diag(q)` of (E8), `F_ξ = [[1, 0, a], [0, 1, b], [0, 0, 1]]`: the bits
+/// of the two 3×3 products (each entry `Σₖ` over k = 0..2 from the first term) and the sum
+/// with the diagonal matrix (`+ 0` off the diagonal), with the products by one left out;
+/// those by zero stay (their sign can matter).
+fn propagate_pose_cov<T: Real>(p: &Matrix3<T>, a: T, b: T, q: &[T; 3]) -> Matrix3<T> {
+    let z = T::zero();
+    let e = |i: usize, j: usize| p.get((i, j)).copied().unwrap_or(z);
+    // M = F_ξ P, by columns.
+    let col = |j: usize| {
+        let (p0, p1, p2) = (e(0, j), e(1, j), e(2, j));
+        let (z0, z1) = (z * p0, z * p1);
+        [p0 + z1 + a * p2, z0 + p1 + b * p2, z0 + z1 + p2]
+    };
+    let [m00, m10, m20] = col(0);
+    let [m01, m11, m21] = col(1);
+    let [m02, m12, m22] = col(2);
+    // M F_ξᵀ: row i of M against rows (1, 0, a), (0, 1, b), (0, 0, 1) of F_ξ.
+    let row = |m0: T, m1: T, m2: T| {
+        let (z0, z1) = (m0 * z, m1 * z);
+        [m0 + z1 + m2 * a, z0 + m1 + m2 * b, z0 + z1 + m2]
+    };
+    let [r00, r01, r02] = row(m00, m01, m02);
+    let [r10, r11, r12] = row(m10, m11, m12);
+    let [r20, r21, r22] = row(m20, m21, m22);
+    Matrix3::new(
+        r00 + q[0],
+        r01 + z,
+        r02 + z,
+        r10 + z,
+        r11 + q[1],
+        r12 + z,
+        r20 + z,
+        r21 + z,
+        r22 + q[2],
+    )
 }
 
 /// `x = max(x, 0)` for a variance (NaN is left for the finiteness checks to refuse).
