@@ -71,7 +71,8 @@ def test_mujoco_jobs_are_built_only_when_asked_and_skipped_with_a_note(
     without = build_jobs(cfg, 10.0, 20.0, mujoco=False)
     assert [j for j in with_mj if j.group == "mujoco"]
     assert not [j for j in without if j.group == "mujoco"]
-    assert len(with_mj) - len(without) == len(cfg.mujoco_scenarios) * len(cfg.mujoco_conditions)
+    assert len([j for j in with_mj if j.group == "mujoco"]) == len(cfg.mujoco_scenarios) * len(cfg.mujoco_conditions)
+    assert {j.group for j in with_mj} - {j.group for j in without} == {"mujoco", "sensing"}
     import omrctl.studies.eval.report as report
 
     monkeypatch.setattr(report, "mujoco_available", lambda: False)

@@ -1,6 +1,7 @@
 """Evaluation suite: the paper and recommended presets against baselines and ablations,
 Monte Carlo robustness, a control-rate sweep, pushes, plants with unmodelled dynamics,
-the MuJoCo robot as a plant, and the recommended preset's targets.
+the MuJoCo robot as a plant, what the controller is told on it (the sensing axis,
+:mod:`~omrctl.studies.eval.sensing`), and the recommended preset's targets.
 
 ``omrctl evaluate [--quick]`` runs it and writes a Markdown report (``docs/EVALUATION.md``
 by default) with its plots in an ``evaluation/`` directory beside it and the numbers in
@@ -41,12 +42,14 @@ from .runner import Evaluation, evaluate, run_jobs
 from .spec import (
     CONTROLLERS,
     EXTRA_CONTROLLERS,
+    GROUPS,
     LOW_RATE_CONTROLLERS,
     MAIN_CONTROLLERS,
     MUJOCO_CONTROLLERS,
     PRESETS,
     PUSH_FORCE,
     SCENARIOS,
+    SENSING_CONTROLLERS,
     Condition,
     ControllerSpec,
     Push,
@@ -56,6 +59,7 @@ from .spec import (
     mujoco_conditions,
     plant_conditions,
     push_condition,
+    sensing_conditions,
 )
 from .stats import summarise
 from .targets import targets_table
@@ -90,6 +94,9 @@ __all__ = [
     "plant_conditions",
     "mujoco_conditions",
     "push_condition",
+    "GROUPS",
+    "SENSING_CONTROLLERS",
+    "sensing_conditions",
     "draw_runs",
     "run_batch",
     "run_job",

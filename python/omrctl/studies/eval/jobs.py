@@ -29,6 +29,7 @@ from ...world.plant import PlantBank, PlantOptions, PlantParams
 from ...world.references import Reference
 from ...world.sensors import EncoderOdometry, WheelEncoders
 from .draws import draw_runs
+from .sensing import install as install_sensing
 from .spec import (
     CONTROLLERS,
     EXTRA_CONTROLLERS,
@@ -37,12 +38,14 @@ from .spec import (
     MAIN_CONTROLLERS,
     MUJOCO_CONTROLLERS,
     SCENARIOS,
+    SENSING_CONTROLLERS,
     Condition,
     SuiteConfig,
     conditions,
     mujoco_conditions,
     plant_conditions,
     push_condition,
+    sensing_conditions,
 )
 
 __all__ = [
@@ -207,7 +210,7 @@ def _cost(n_steps: int, n_rows: int, rate_hz: float, engine: str = "model") -> f
     return n_steps * (2.5 * n_rows + 150.0 + substeps * (1.0 * n_rows + 80.0))
 
 
-Group = Literal["main", "sweep", "push", "plant", "lowrate", "mujoco"]
+Group = Literal["main", "sweep", "push", "plant", "lowrate", "mujoco", "sensing"]
 
 
 @dataclass(frozen=True)
@@ -216,8 +219,9 @@ class Job:
 
     ``group`` is ``"main"`` (the Monte Carlo at the nominal rate), ``"sweep"`` (the rate
     sweep), ``"push"`` (the push-force sweep), ``"plant"`` (the harder plants),
-    ``"lowrate"`` (the ±30 % Monte Carlo at 200 Hz on every scenario) or ``"mujoco"``
-    (the MuJoCo robot).
+    ``"lowrate"`` (the ±30 % Monte Carlo at 200 Hz on every scenario), ``"mujoco"``
+    (the MuJoCo robot) or ``"sensing"`` (what the controller is told on MuJoCo,
+    :mod:`omrctl.studies.eval.sensing`).
     ``pid_omega`` and ``ct_omega`` are the tuned bandwidths of the baselines; ``trace``
     keeps run 0's signals of every controller (for the plots).
     """
@@ -316,6 +320,11 @@ def run_job(job: Job, tick: Callable[[int], None] | None = None) -> JobResult:
         blocks.append((bank, sl))
     push = cond.push
     plant = ENGINES[cond.engine](list(draws.plants) * len(ordered), cond.engine_options, push.at if push else None)
+    sensor = _sensor(cond, n, len(ordered), job.seed)
+    watched = None
+    if cond.sensing is not None:
+        plant, watched = install_sensing(cond.sensing, plant, n, len(ordered), job.seed, job.rate_hz)
+        sensor = watched
     batch = run_batch(
         blocks,
         plant,
@@ -325,12 +334,17 @@ def run_job(job: Job, tick: Callable[[int], None] | None = None) -> JobResult:
         rate_hz=job.rate_hz,
         duration=job.duration,
         tail_window=job.tail_window,
-        sensor=_sensor(cond, n, len(ordered), job.seed),
+        sensor=sensor,
         supply=cond.supply,
         event_time=push.start if push else INF,
         trace_rows=[offset[s.key] for s in ordered] if job.trace else (),
         tick=tick,
     )
+    if watched is not None:  # the sensing figures, and why an estimator row failed
+        batch.metrics.update(watched.metrics())
+        for i, e in enumerate(getattr(watched.inner, "errors", ())):
+            if e is not None and batch.errors[i] is not None:
+                batch.errors[i] = e
     runs = {}
     for s in specs:
         sl = slice(offset[s.key], offset[s.key] + n)
@@ -448,7 +462,9 @@ def build_jobs(config: SuiteConfig, pid_omega: float, ct_omega: float, *, mujoco
     conditions on ``config.disturbed_scenarios``, the rate sweep and the push sweep (on
     the Case 1 circle), the harder plants on ``config.plant_scenarios``, the ±30 %
     Monte Carlo at ``config.low_rate`` on every scenario, and the MuJoCo conditions on
-    ``config.mujoco_scenarios`` if ``mujoco`` (default: if it imports)."""
+    ``config.mujoco_scenarios`` and the sensing axis on ``config.sensing_scenarios`` (its
+    slip events on the first of them) if ``mujoco`` (default: if it imports); only the
+    groups ``config`` wants (:meth:`SuiteConfig.wants`)."""
     conds = conditions(config.duration)
 
     def job(
@@ -495,4 +511,19 @@ def build_jobs(config: SuiteConfig, pid_omega: float, ct_omega: float, *, mujoco
                     job("mujoco", sc, mj[key], MUJOCO_CONTROLLERS, config.mujoco_runs, config.rate_hz,
                         duration=config.mujoco_duration)
                 )  # fmt: skip
-    return jobs
+    if (mujoco if mujoco is not None else mujoco_available()) and config.sensing_scenarios:
+        sn = sensing_conditions(config.mujoco_duration)
+        for sc in config.sensing_scenarios:
+            for key in sn:
+                event = sn[key].sensing
+                if (
+                    event is not None
+                    and event.event
+                    and (sc != config.sensing_scenarios[0] or event.event not in config.sensing_events)
+                ):
+                    continue
+                jobs.append(
+                    job("sensing", sc, sn[key], SENSING_CONTROLLERS, config.mujoco_runs, config.rate_hz,
+                        duration=config.mujoco_duration)
+                )  # fmt: skip
+    return [j for j in jobs if config.wants(j.group)]

@@ -26,6 +26,7 @@ from ...core.funnel import Funnel
 from ...core.presets import PRESETS
 from ...world.plant import Payload, PlantOptions, Slope, WheelFriction
 from ...world.references import Circle, FigureEight, LineWithHeading, Reference
+from .sensing import EVENTS, MODES, Sensing, sensing_key
 
 __all__ = [
     "PRESETS",
@@ -48,6 +49,9 @@ __all__ = [
     "plant_conditions",
     "mujoco_conditions",
     "SuiteConfig",
+    "SENSING_CONTROLLERS",
+    "GROUPS",
+    "sensing_conditions",
 ]
 
 Vec3T = tuple[float, float, float]
@@ -222,6 +226,12 @@ MUJOCO_CONTROLLERS = ("paper", "recommended", "pid", "ct")
 LOW_RATE_CONTROLLERS = ("paper", "recommended", "pid")
 """The controllers of the 200 Hz Monte Carlo on every scenario (the ``"lowrate"`` group)."""
 
+SENSING_CONTROLLERS = MUJOCO_CONTROLLERS
+"""The controllers of the sensing axis (the ``"sensing"`` group)."""
+
+GROUPS = ("main", "sweep", "push", "plant", "lowrate", "mujoco", "sensing")
+"""The groups of jobs, in the order they are built (``SuiteConfig.groups``, ``--only``)."""
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -291,6 +301,8 @@ class Condition:
         encoders: the controller sees ξ̇ from wheel encoders (8192 counts/rev, differenced
             over one sample, :class:`omrctl.world.sensors.EncoderOdometry` with the true pose)
             instead of the true ξ̇.
+        sensing: the sensing axis's mode and slip event
+            (:class:`omrctl.studies.eval.sensing.Sensing`; engine ``"mujoco"``), or None.
     """
 
     key: str
@@ -307,6 +319,7 @@ class Condition:
     engine: str = "model"
     mujoco: Any = None
     encoders: bool = False
+    sensing: Sensing | None = None
 
     @property
     def engine_options(self) -> Any:
@@ -328,6 +341,7 @@ class Condition:
             and self.plant is None
             and self.engine == "model"
             and not self.encoders
+            and self.sensing is None
         )
 
 
@@ -407,6 +421,26 @@ def mujoco_conditions() -> dict[str, Condition]:
     }
 
 
+def sensing_conditions(duration: float) -> dict[str, Condition]:
+    """The sensing axis (the ``"sensing"`` group) on MuJoCo runs of ``duration`` s: every
+    mode of :data:`omrctl.studies.eval.sensing.MODES` without an event, and with each
+    slip event of :data:`~omrctl.studies.eval.sensing.EVENTS` at half time; ±30 %
+    constants, MuJoCo's defaults otherwise."""
+    from ...world.mujoco.model import ModelOptions
+
+    names = {"true": "true state", "fixes": "estimator + fixes", "none": "estimator, no fixes", "odometry": "odometry"}
+    events = {"": "", "low_mu": ", low-μ patch", "stall": ", wheel stalled"}
+    out = {}
+    for event in ("", *EVENTS):
+        for mode in MODES:
+            key = sensing_key(mode, event)
+            sensing = Sensing(mode, event, 0.5 * duration if event else INF)
+            out[key] = Condition(
+                key, f"MuJoCo, {names[mode]}{events[event]}", engine="mujoco", mujoco=ModelOptions(), sensing=sensing
+            )
+    return out
+
+
 @dataclass(frozen=True)
 class SuiteConfig:
     """Sizes of a suite run (:meth:`full` or :meth:`quick`)."""
@@ -434,12 +468,31 @@ class SuiteConfig:
     tail_window: float = TAIL_WINDOW
     max_sat_share: float = 0.05
     knee: float = 0.05
+    sensing_scenarios: tuple[str, ...] = ()
+    sensing_events: tuple[str, ...] = ()
+    groups: tuple[str, ...] = ()
+
+    def wants(self, group: str) -> bool:
+        """Whether the jobs of ``group`` are part of this suite (``groups`` empty: all)."""
+        return not self.groups or group in self.groups
+
+    def only(self, names: str) -> SuiteConfig:
+        """The same suite restricted to the comma-separated groups ``names`` (of
+        :data:`GROUPS`); ValueError names an unknown one and the known ones."""
+        wanted = tuple(g.strip() for g in names.split(",") if g.strip())
+        if not wanted:
+            raise ValueError(f"no group named in {names!r} (known: {', '.join(GROUPS)})")
+        unknown = [g for g in wanted if g not in GROUPS]
+        if unknown:
+            raise ValueError(f"unknown group {', '.join(map(repr, unknown))} (known: {', '.join(GROUPS)})")
+        return replace(self, groups=tuple(g for g in GROUPS if g in wanted))
 
     @classmethod
     def full(cls) -> SuiteConfig:
         """200 runs of 20 s per job, every scenario under every condition and on every
         harder plant, and at 200 Hz; 50 runs per rate and per push force on the circles;
-        8 runs of 10 s per MuJoCo condition on the circles."""
+        8 runs of 10 s per MuJoCo condition on the circles; the sensing axis on every
+        scenario, its slip events on the Case 1 circle (MuJoCo's runs and duration)."""
         return cls(
             name="full",
             n_runs=200,
@@ -457,15 +510,23 @@ class SuiteConfig:
             plant_conditions=tuple(plant_conditions()),
             mujoco_scenarios=("circle1", "circle2"),
             mujoco_conditions=("mj_base", "mj_mu08", "mj_mu05", "mj_lag", "mj_gear", "mj_enc"),
+            sensing_scenarios=tuple(SCENARIOS),
+            sensing_events=EVENTS,
         )
 
     def with_runs(self, n: int) -> SuiteConfig:
         """The same suite with ``n`` Monte Carlo runs per main, 200 Hz and harder-plant
         job and ``max(4, n // 4)`` per rate and push sweep job (the full suite's ratio);
-        the MuJoCo jobs keep their own count."""
+        the MuJoCo and sensing jobs keep their own count (:meth:`with_mujoco_runs`)."""
         if n < 1:
             raise ValueError(f"runs must be >= 1, got {n}")
         return replace(self, n_runs=n, sweep_runs=max(4, n // 4), push_runs=max(4, n // 4))
+
+    def with_mujoco_runs(self, n: int) -> SuiteConfig:
+        """The same suite with ``n`` runs per MuJoCo and sensing job."""
+        if n < 1:
+            raise ValueError(f"MuJoCo runs must be >= 1, got {n}")
+        return replace(self, mujoco_runs=n)
 
     @classmethod
     def quick(cls) -> SuiteConfig:
@@ -491,4 +552,6 @@ class SuiteConfig:
             mujoco_runs=2,
             mujoco_duration=3.0,
             tail_window=2.0,
+            sensing_scenarios=("circle1",),
+            sensing_events=("stall",),
         )
