@@ -170,3 +170,11 @@ def test_animate_is_a_subcommand(run_dir: Path, capsys: pytest.CaptureFixture[st
 def test_params_without_a_subcommand_prints_its_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["params"]) == 2
     assert "{dump,check}" in capsys.readouterr().out
+
+
+def test_evaluate_only_refuses_an_unknown_group(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["evaluate", "--quick", "--only", "sensing,traktion", "--no-progress"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--only: unknown group 'traktion' (known: main, sweep, push, plant, lowrate, mujoco, sensing)" in err

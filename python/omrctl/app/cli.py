@@ -66,6 +66,20 @@ def _parser() -> argparse.ArgumentParser:
         help="Monte Carlo runs per main, 200 Hz and harder-plant job (default 200, 20 with --quick); the rate "
         "and push sweeps get max(4, N // 4); the report says it is reduced",
     )
+    e.add_argument(
+        "--mujoco-runs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="runs per MuJoCo and sensing job (default 8, 2 with --quick)",
+    )
+    e.add_argument(
+        "--only",
+        default=None,
+        metavar="GROUPS",
+        help="run only these groups of jobs, comma-separated (main, sweep, push, plant, lowrate, mujoco, "
+        "sensing); the report has their sections only (default --out: out/evaluation-<groups>/EVALUATION.md)",
+    )
     e.add_argument("--workers", type=int, default=None, help="worker processes (default: one per CPU)")
     e.add_argument(
         "--scheduler",
@@ -223,10 +237,24 @@ def _evaluate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     except ModuleNotFoundError as exc:
         print(f"omrctl: {exc}", file=sys.stderr)
         return 2
-    out = args.out or ("out/evaluation-quick/EVALUATION.md" if args.quick else "docs/EVALUATION.md")
+    if args.mujoco_runs is not None and args.mujoco_runs < 1:
+        parser.error("--mujoco-runs must be >= 1")
     config = SuiteConfig.quick() if args.quick else SuiteConfig.full()
+    if args.only is not None:
+        try:
+            config = config.only(args.only)
+        except ValueError as exc:
+            parser.error(f"--only: {exc}")
     if args.runs is not None:
         config = config.with_runs(args.runs)
+    if args.mujoco_runs is not None:
+        config = config.with_mujoco_runs(args.mujoco_runs)
+    if args.out:
+        out = args.out
+    elif config.groups:
+        out = f"out/evaluation-{'-'.join(config.groups)}{'-quick' if args.quick else ''}/EVALUATION.md"
+    else:
+        out = "out/evaluation-quick/EVALUATION.md" if args.quick else "docs/EVALUATION.md"
     progress = False if args.no_progress else None
     if args.scheduler is None:
         ev = evaluate(config, workers=args.workers, progress=progress)

@@ -42,7 +42,10 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
     assert results["command"] == "omrctl evaluate --quick"
     assert results["workers"] >= 1
     groups = {j["group"] for j in results["jobs"]}
-    assert groups == {"main", "sweep", "push", "plant", "lowrate", "mujoco"}
+    assert groups == {"main", "sweep", "push", "plant", "lowrate", "mujoco", "sensing"}
+    assert "## Sensing on MuJoCo" in text and "### Targets with the estimator in the loop" in text
+    sensing = {j["condition"] for j in results["jobs"] if j["group"] == "sensing"}
+    assert sensing == {f"sn_{e}{m}" for e in ("", "stall_") for m in ("true", "fixes", "none", "odometry")}
     assert "shipped" not in text
     nominal = [j for j in results["jobs"] if j["group"] == "main" and j["condition"] in ("exact", "mc")]
     assert {j["scenario"] for j in nominal} == set(SCENARIOS)
