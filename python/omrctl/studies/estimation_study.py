@@ -24,6 +24,7 @@ from ..world.mujoco import MujocoPlant
 from ..world.plant import PlantParams
 from ..world.references import Circle, FigureEight, LineWithHeading
 from ..world.sensors import EncoderCounts, PoseFixes, RateGyro, as_noise_model
+from .eval.sensing import COUNTS_PER_REV, FIX_LATENCY, FIX_RATE_HZ, FIX_SIGMA, GYRO_BIAS, GYRO_SIGMA
 from .mujoco_study import XI0
 
 __all__ = ["Event", "run", "main"]
@@ -95,8 +96,9 @@ def run(
     sens = None
     if sensing != "true":
         est = Estimator(EstimatorParams(pose_0=list(XI0), **changes), model)
-        fixes = PoseFixes(50.0, 0.02, seed=seed + 2) if sensing == "fixes" else None
-        sens = EstimatedState(est, EncoderCounts(2048), RateGyro(0.005, 0.01, seed=seed + 1), fixes)
+        fixes = PoseFixes(FIX_RATE_HZ, FIX_LATENCY, FIX_SIGMA, seed=seed + 2) if sensing == "fixes" else None
+        gyro = RateGyro(GYRO_SIGMA, GYRO_BIAS, seed=seed + 1)
+        sens = EstimatedState(est, EncoderCounts(COUNTS_PER_REV), gyro, fixes)
     ctrl = _controller(controller, case, model)
     noise = as_noise_model(sens, plant) if sens is not None else None
     ref = reference if reference is not None else Circle()

@@ -354,10 +354,13 @@ def write_report(ev: Evaluation, out: str | Path, *, dpi: int = 110) -> list[Pat
     parts += _low_rate(ev) + _harder(ev, img) + (_mujoco(ev, img) if cfg.wants("mujoco") else [])
     parts += sensing_section(ev) if cfg.wants("sensing") else []
     parts.append("## Reproduce\n")
+    this = f"{command(cfg)} --out <file>   # this report's runs\n" if cfg.groups else ""
     parts.append(
-        "```\npip install -e '.[plot]'\nomrctl evaluate            # this report (docs/EVALUATION.md)\n"
+        "```\npip install -e '.[plot]'\n" + this + "omrctl evaluate            # the whole suite (docs/EVALUATION.md)\n"
         "omrctl evaluate --quick --out /tmp/eval/EVALUATION.md   # the pipeline check (minutes)\n"
-        "omrctl evaluate --runs 40  # fewer Monte Carlo runs per job (the header says so)\n```\n"
+        "omrctl evaluate --runs 40  # fewer Monte Carlo runs per job (the header says so)\n"
+        "omrctl evaluate --only sensing --mujoco-runs 4  # some groups only (main, sweep, push, plant, lowrate, "
+        "mujoco, sensing), 4 runs per MuJoCo job\n```\n"
     )
     md.write_text("\n".join(p for p in parts if p))
     return [md, *img.written]
