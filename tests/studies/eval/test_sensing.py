@@ -126,3 +126,6 @@ def test_a_stalled_wheel_is_flagged_during_the_event() -> None:
     m = jr.runs["recommended"].metrics
     assert np.all(np.isfinite(m["flag_delay"])) and np.all(m["flag_delay"] < 1.0)
     assert np.all(m["vel_err_event"] > 0.0)
+    assert np.all(m["slip_event"] > 0.05)  # the braked wheel slides on the floor
+    calm = run_job(_job("fixes", duration=2.0)).runs["recommended"].metrics
+    assert np.all(np.isnan(calm["slip_event"])) and np.all(np.isnan(calm["flag_delay"]))

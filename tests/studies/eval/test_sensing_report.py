@@ -60,7 +60,9 @@ def test_the_targets_follow_the_runs(sensing_eval: Evaluation) -> None:
     fast = with_metric(sensing_eval, "recommended", "flag_delay", 0.005, "sensing")
     never = with_metric(sensing_eval, "recommended", "flag_delay", math.inf, "sensing")
     assert _verdicts(fast)[flagged] is True and _verdicts(never)[flagged] is False
-    assert any("flagged in 0 of 2 runs" in m for _, m, _ in sensing_targets(never))
+    assert any("flagged in 0 of the 2 runs with a slip above 0.05 m/s" in m for _, m, _ in sensing_targets(never))
+    still = with_metric(fast, "recommended", "slip_event", 0.01, "sensing")  # nothing slipped: nothing to flag
+    assert _verdicts(still)[flagged] is None
     assert sensing_targets(replace(sensing_eval, results=[])) == [("sensing axis", "not run", None)]
 
 

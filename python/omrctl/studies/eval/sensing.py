@@ -52,6 +52,7 @@ __all__ = [
     "STALL_DAMPING",
     "LOW_MU",
     "SETTLE",
+    "SLIP_MIN",
     "Sensing",
     "EventPlant",
     "OnBoard",
@@ -104,9 +105,14 @@ SETTLE = 1.0
 """The velocity error's RMS and the false-flag share are taken after this time [s]
 (before it, the start-of-run wheel spin of docs/estimator.md §7)."""
 
+SLIP_MIN = 0.05
+"""A wheel slips in an event when its slip speed exceeds this [m/s] (the velocity
+estimate's tolerance): below it there is nothing the estimator must flag."""
+
 SENSING_METRICS = (
     "vel_err_rms",
     "vel_err_event",
+    "slip_event",
     "flag_delay",
     "false_flags",
     "drift_xy",
@@ -115,7 +121,8 @@ SENSING_METRICS = (
     "est_failed",
 )
 """Per-run sensing figures: ``vel_err_rms`` the RMS of ``|xi_dot_m,xy - xi_dot_xy|`` [m/s]
-after :data:`SETTLE`; ``vel_err_event`` its maximum over the event [m/s]; ``flag_delay``
+after :data:`SETTLE`; ``vel_err_event`` its maximum over the event [m/s]; ``slip_event``
+the largest wheel slip speed during the event (``MujocoPlant.slip``) [m/s]; ``flag_delay``
 the time from the event's start to the first sample the estimator flags the braked wheel
 (stall) or any wheel (low μ) during the event [s] (inf: never); ``false_flags`` the share
 of samples after :data:`SETTLE` and before any event with some wheel flagged;
@@ -309,6 +316,7 @@ class Watched:
         self._sq = np.zeros(n)
         self._count = 0
         self._event_max = np.full(n, np.nan if not sensing.event else 0.0)
+        self._event_slip = self._event_max.copy()
         self._first_flag = np.full(n, math.inf)
         self._flagged = np.zeros(n)
         self._flag_samples = 0
@@ -338,6 +346,7 @@ class Watched:
             self._count += 1
         if t0 <= t < t1:
             np.fmax(self._event_max, err, out=self._event_max)
+            np.fmax(self._event_slip, np.abs(np.asarray(plant.slip())).max(axis=1), out=self._event_slip)
         self._flags(float(t), t0, t1, err)
         self._drift_xy = np.linalg.norm(np.asarray(xi_m)[:, :2] - xi[:, :2], axis=1)
         self._drift_theta = np.abs(np.asarray(xi_m)[:, 2] - xi[:, 2])
@@ -353,6 +362,7 @@ class Watched:
         return {
             "vel_err_rms": np.sqrt(self._sq / self._count) if self._count else nan,
             "vel_err_event": self._event_max.copy(),
+            "slip_event": self._event_slip.copy(),
             "flag_delay": self._first_flag.copy() if on_board and self.sensing.event else nan,
             "false_flags": self._flagged / self._flag_samples if on_board and self._flag_samples else nan,
             "drift_xy": self._drift_xy.copy(),

@@ -28,6 +28,7 @@ from .sensing import (
     MODES,
     SENSING_METRICS,
     SETTLE,
+    SLIP_MIN,
     STALL_DAMPING,
     STALL_WHEEL,
     sensing_key,
@@ -125,6 +126,7 @@ def _row(ev: Evaluation, sc: str, mode: str, key: str, event: str) -> list[str] 
     ]
     if event:
         row += [
+            _med_worst(_metric(jr, key, "slip_event")),
             "—" if mode == "true" else _med_worst(_metric(jr, key, "vel_err_event")),
             _delay_cell(_metric(jr, key, "flag_delay")) if on_board else "—",
             fmt(median(_metric(jr, key, "false_flags")), 2) if on_board else "—",
@@ -142,7 +144,8 @@ def _table(ev: Evaluation, sc: str, event: str = "") -> str:
     head = ["controller", "sensing", "funnel held", "tail max |e|", "tail / true-state tail, median (worst)",
             "tail chatter [V/s]", "vel err RMS [m/s], median (worst)"]  # fmt: skip
     if event:
-        head += ["vel err in the event [m/s], median (worst)", "flagged after [ms], median (worst)", "false flags"]
+        head += ["wheel slip in the event [m/s], median (worst)", "vel err in the event [m/s], median (worst)",
+                 "flagged after [ms], median (worst)", "false flags"]  # fmt: skip
     else:
         head += ["pose error at the end [m], median (worst)", "heading error at the end [rad]", "b̂ at the end [rad/s]"]
     rows = [r for key in SENSING_CONTROLLERS for mode in MODES if (r := _row(ev, sc, mode, key, event)) is not None]
@@ -183,9 +186,9 @@ def sensing_targets(ev: Evaluation, key: str = "recommended") -> list[Target]:
     r = np.concatenate(ratios) if ratios else np.array([])
     per = "; ".join(f"{SCENARIOS[j.job.scenario].label} {ratio(median(x))}" for j, x in zip(fixes, ratios, strict=True))
     worst = ratio(float(np.max(r))) if r.size else "—"
-    out.append(("estimator + fixes: tail error ≤ 2× the true-state run's (median of the paired ratios)",
+    out.append(("estimator + fixes: tail error ≤ 2× the true-state run's (median of the paired ratios, every scenario)",
                 f"{ratio(median(r))} pooled, worst run {worst} (by scenario: {per})",
-                bool(r.size and median(r) <= 2.0)))  # fmt: skip
+                bool(r.size and all(x.size and median(x) <= 2.0 for x in ratios))))  # fmt: skip
     ch = np.concatenate([jr.runs[key].metrics["tail_chatter"][jr.runs[key].metrics["completed"] > 0.5] for jr in fixes])
     out.append(("estimator + fixes: tail chattering index ≤ 30 V/s",
                 f"median {fmt(median(ch))} V/s, worst {fmt(float(np.max(ch)) if ch.size else math.nan)} V/s",
@@ -209,17 +212,32 @@ def _event_targets(ev: Evaluation, key: str) -> list[Target]:
         jr = _job(ev, sc, "fixes", event)
         if jr is None or key not in jr.runs:
             continue
-        d = _metric(jr, key, "flag_delay")
-        hit = d[np.isfinite(d)]
-        out.append((f"{EVENT_LABELS[event]}: the slipping wheel flagged within 20 ms",
-                    f"flagged in {hit.size} of {d.size} runs" + (f", after {fmt(1e3 * float(np.max(hit)))} ms at worst"
-                                                               if hit.size else ""),
-                    bool(d.size and hit.size == d.size and float(np.max(hit)) <= 0.02)))  # fmt: skip
+        out.append(_flag_target(jr, key, event))
         v = _metric(jr, key, "vel_err_event")
         out.append((f"{EVENT_LABELS[event]}: velocity-estimate error ≤ 0.05 m/s through the event",
                     f"worst {fmt(float(np.max(v)) if v.size else math.nan)} m/s (median {fmt(median(v))})",
                     bool(v.size and float(np.max(v)) <= 0.05)))  # fmt: skip
     return out
+
+
+def _flag_target(jr: JobResult, key: str, event: str) -> Target:
+    """A slipping wheel flagged within 20 ms, over the runs in which a wheel slipped
+    faster than :data:`SLIP_MIN` during the event (not judged if none did)."""
+    m = jr.runs[key].metrics
+    comp = m["completed"] > 0.5
+    d, slip = m["flag_delay"][comp], m["slip_event"][comp]
+    slipped = slip > SLIP_MIN
+    hit = d[slipped & np.isfinite(d)]
+    what = f"{EVENT_LABELS[event]}: the slipping wheel flagged within 20 ms"
+    largest = f"largest slip {fmt(float(np.max(slip)) if slip.size else math.nan)} m/s"
+    if not slipped.any():
+        flagged = int(np.isfinite(d).sum())
+        return (what, f"no wheel slipped faster than {SLIP_MIN:g} m/s in any of the {slip.size} runs ({largest}); "
+                f"flagged in {flagged}", None)  # fmt: skip
+    worst = f", after {fmt(1e3 * float(np.max(hit)))} ms at worst" if hit.size else ""
+    n = int(slipped.sum())
+    return (what, f"flagged in {hit.size} of the {n} runs with a slip above {SLIP_MIN:g} m/s{worst} ({largest})",
+            bool(hit.size == n and float(np.max(hit)) <= 0.02))  # fmt: skip
 
 
 def _intro(ev: Evaluation, jobs: Sequence[JobResult]) -> str:
@@ -249,7 +267,9 @@ def _events_intro(ev: Evaluation) -> str:
         f"Slip events on the {SCENARIOS[ev.config.sensing_scenarios[0]].label}, over [{t0:g}, "
         f"{t0 + EVENT_LENGTH:g}) s, every row alike: wheel {STALL_WHEEL + 1} braked (joint damping "
         f"{STALL_DAMPING:g} N m s/rad: it all but stops), or the floor's friction dropped to μ = {LOW_MU:g} "
-        "(a low-friction patch met in time). **vel err in the event**: the largest |ξ̂̇_xy − ξ̇_xy| during it; "
+        "(a low-friction patch met in time). **wheel slip in the event**: the largest slip speed of a wheel "
+        "during it, rim speed against the wheel centre's (`MujocoPlant.slip`); the flag target is judged on the "
+        f"runs where it exceeds {SLIP_MIN:g} m/s. **vel err in the event**: the largest |ξ̂̇_xy − ξ̇_xy| during it; "
         "**flagged after**: from the event's start to the first sample the estimator flags the braked wheel "
         "(stall) or any wheel (low μ), over the runs that flagged; **false flags**: share of the samples "
         f"between {SETTLE:g} s and the event with some wheel flagged. The tail ratio is against the true-state "
