@@ -72,10 +72,10 @@ def test_mujoco_jobs_are_built_only_when_asked_and_skipped_with_a_note(
     assert [j for j in with_mj if j.group == "mujoco"]
     assert not [j for j in without if j.group == "mujoco"]
     assert len([j for j in with_mj if j.group == "mujoco"]) == len(cfg.mujoco_scenarios) * len(cfg.mujoco_conditions)
-    on_mj = [j for j in with_mj if j.condition.engine == "mujoco"]  # the traction and size axes' too
+    on_mj = [j for j in with_mj if j.condition.engine == "mujoco"]  # the traction, size and sensing axes' too
     assert len(with_mj) - len(without) == len(on_mj) and not [j for j in without if j.condition.engine == "mujoco"]
+    assert {j.group for j in with_mj} - {j.group for j in without} == {"mujoco", "sensing", "traction"}
     import omrctl.studies.eval.report as report
-
     import omrctl.studies.eval.traction_report as traction_report
 
     monkeypatch.setattr(report, "mujoco_available", lambda: False)
