@@ -22,7 +22,7 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
         [sys.executable, "-m", "omrctl", "evaluate", "--quick", "--out", str(out), "--no-progress"],
         capture_output=True,
         text=True,
-        timeout=1500,  # about 200 s on an idle 2-core machine; the margin is for a loaded one
+        timeout=1500,  # under 200 s at load ≈ 4 on a 2-core machine; the margin is for a loaded one
     )
     assert proc.returncode == 0, proc.stderr
     text = out.read_text()
