@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from ..core.defaults import RATE_HZ, RUN_SECONDS
@@ -55,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument(
         "--out",
         default=None,
-        help="Markdown report to write; plots and results.json go to evaluation/ beside it "
+        help="Markdown report to write, or a folder (existing, or ending in /) for its EVALUATION.md; plots "
+        "and results.json go to evaluation/ beside it "
         "(default: docs/EVALUATION.md, or out/evaluation-quick/EVALUATION.md with --quick)",
     )
     e.add_argument(
@@ -251,6 +254,8 @@ def _evaluate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         config = config.with_mujoco_runs(args.mujoco_runs)
     if args.out:
         out = args.out
+        if Path(out).is_dir() or out.endswith(("/", os.sep)):  # a folder: the report goes in it
+            out = str(Path(out) / "EVALUATION.md")
     elif config.groups:
         out = f"out/evaluation-{'-'.join(config.groups)}{'-quick' if args.quick else ''}/EVALUATION.md"
     else:

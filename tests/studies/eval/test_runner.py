@@ -48,3 +48,21 @@ def test_an_evaluation_finds_its_jobs_by_group_scenario_condition_rate_and_force
     assert [push_force(r.job) for r in ev.pushes()] == [100.0]
     assert push_force(mc.job) == 0.0
     assert set(ev.tuning) == {"pid", "ct"} and len(ev.results) == 10 and ev.workers == 1
+
+
+def test_the_source_commit_is_this_checkouts_head() -> None:
+    """Run from a git checkout, the report names the commit it ran from (the package sits
+    four folders below the repository's root)."""
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    from omrctl.studies.eval.runner import source_commit
+
+    root = Path(runner.__file__).resolve().parents[4]
+    git = shutil.which("git")
+    if git is None or not (root / ".git").exists():  # an installed wheel: no checkout to name
+        assert source_commit() == "unknown"
+        return
+    head = subprocess.run([git, "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    assert source_commit() == head.stdout.strip() != ""

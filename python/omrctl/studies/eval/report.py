@@ -194,7 +194,8 @@ def _setup(ev: Evaluation, img: _Images) -> list[str]:
                 [
                     s.key,
                     s.label,
-                    f"Case {s.case}: ρ₀ = 0.5, ρ∞ = {min(s.funnel.rho_inf):g}, α₀ = {min(s.funnel.alpha_0):g}",
+                    f"Case {s.case}: ρ₀ = {min(s.funnel.rho_0):g}, ρ∞ = {min(s.funnel.rho_inf):g}, "
+                    f"α₀ = {min(s.funnel.alpha_0):g}",
                     f"`{s.reference!r}`",
                 ]
                 for s in SCENARIOS.values()

@@ -159,7 +159,7 @@ class Evaluation:
 def source_commit() -> str:
     """The commit of the source tree this package runs from, if it is a git checkout and
     git is installed; else ``"unknown"`` (an installed wheel has none)."""
-    root = Path(__file__).resolve().parents[3]
+    root = Path(__file__).resolve().parents[4]  # python/omrctl/studies/eval/runner.py
     git = shutil.which("git")
     if git is None or not (root / ".git").exists():
         return "unknown"
