@@ -170,32 +170,3 @@ def test_animate_is_a_subcommand(run_dir: Path, capsys: pytest.CaptureFixture[st
 def test_params_without_a_subcommand_prints_its_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["params"]) == 2
     assert "{dump,check}" in capsys.readouterr().out
-
-
-def test_evaluate_only_refuses_an_unknown_group(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as exc:
-        main(["evaluate", "--quick", "--only", "sensing,traktion", "--no-progress"])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err
-    assert "--only: unknown group 'traktion' (known: main, sweep, push, plant, lowrate, mujoco, sensing, traction, size)" in err
-
-
-@pytest.mark.parametrize("kind", ["existing folder", "trailing slash", "file"])
-def test_evaluate_out_takes_a_folder_or_a_file(kind: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """``--out DIR`` (an existing folder, or any path ending in a slash) writes DIR/EVALUATION.md;
-    any other path is the report's own file name."""
-    import omrctl.studies.eval as ev
-
-    written: list[str] = []
-
-    class Done:
-        results: list[object] = []
-        wall_time = 0.0
-        workers = 1
-
-    monkeypatch.setattr(ev, "evaluate", lambda *a, **k: Done())
-    monkeypatch.setattr(ev, "write_report", lambda e, out, dpi: written.append(str(out)) or [out])
-    arg = {"existing folder": str(tmp_path), "trailing slash": f"{tmp_path}/new/", "file": f"{tmp_path}/r.md"}[kind]
-    assert main(["evaluate", "--quick", "--out", arg, "--no-progress"]) == 0
-    want = {"existing folder": tmp_path / "EVALUATION.md", "trailing slash": tmp_path / "new" / "EVALUATION.md"}
-    assert written == [str(want.get(kind, tmp_path / "r.md"))]

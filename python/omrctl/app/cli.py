@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from ..core.defaults import RATE_HZ, RUN_SECONDS
@@ -47,52 +45,14 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--dpi", type=int, default=150, help="figure resolution (default 150)")
     r.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     r.add_argument("--check", action="store_true", help="exit with status 1 if any acceptance check fails")
-    e = sub.add_parser(
-        "evaluate",
-        help="compare the controller with baselines and ablations (Monte Carlo, disturbances, rate sweep)",
+    from . import evaluate_cli
+
+    evaluate_cli.add_arguments(
+        sub.add_parser(
+            "evaluate",
+            help="compare the controller with baselines and ablations (Monte Carlo, disturbances, rate sweep)",
+        )
     )
-    e.add_argument(
-        "--quick", action="store_true", help="reduced counts and durations (the pipeline check, a few minutes)"
-    )
-    e.add_argument(
-        "--out",
-        default=None,
-        help="Markdown report to write, or a folder (existing, or ending in /) for its EVALUATION.md; plots "
-        "and results.json go to evaluation/ beside it "
-        "(default: docs/EVALUATION.md, or out/evaluation-quick/EVALUATION.md with --quick)",
-    )
-    e.add_argument(
-        "--runs",
-        type=int,
-        default=None,
-        metavar="N",
-        help="Monte Carlo runs per main, 200 Hz and harder-plant job (default 200, 20 with --quick); the rate "
-        "and push sweeps get max(4, N // 4); the report says it is reduced",
-    )
-    e.add_argument(
-        "--mujoco-runs",
-        type=int,
-        default=None,
-        metavar="N",
-        help="runs per MuJoCo and sensing job (default 8, 2 with --quick)",
-    )
-    e.add_argument(
-        "--only",
-        default=None,
-        metavar="GROUPS",
-        help="run only these groups of jobs, comma-separated (main, sweep, push, plant, lowrate, mujoco, "
-        "sensing); the report has their sections only (default --out: out/evaluation-<groups>/EVALUATION.md)",
-    )
-    e.add_argument("--workers", type=int, default=None, help="worker processes (default: one per CPU)")
-    e.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run the jobs on the Dask distributed cluster at ADDRESS (e.g. tcp://host:8786) instead of "
-        "local processes; needs the extra: pip install 'omrctl[distributed]'",
-    )
-    e.add_argument("--dpi", type=int, default=110, help="plot resolution (default 110)")
-    e.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     _simulate_parser(sub)
     _params_parser(sub)
     from .identify_cli import add_identify_parser, add_plot_parser
@@ -197,7 +157,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"Case {r.case} at {r.rate_hz:g} Hz failed: {', '.join(bad)}", file=sys.stderr)
         return 1 if (failed and args.check) else 0
     if args.command == "evaluate":
-        return _evaluate(parser, args)
+        from .evaluate_cli import run_command as run_evaluate
+
+        return run_evaluate(parser, args)
     if args.command == "simulate":
         return _simulate(parser, args)
     if args.command == "params":
@@ -224,61 +186,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return run_fil(args)
     parser.print_help()
     return 2
-
-
-def _evaluate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
-    from ..core.progress import format_seconds
-    from ..studies.eval import SuiteConfig, evaluate, write_report
-    from ..view._plotting import require_matplotlib
-
-    if args.workers is not None and args.workers < 1:
-        parser.error("--workers must be >= 1")
-    if args.runs is not None and args.runs < 1:
-        parser.error("--runs must be >= 1")
-    try:
-        require_matplotlib("omrctl evaluate (its report has plots)")
-    except ModuleNotFoundError as exc:
-        print(f"omrctl: {exc}", file=sys.stderr)
-        return 2
-    if args.mujoco_runs is not None and args.mujoco_runs < 1:
-        parser.error("--mujoco-runs must be >= 1")
-    config = SuiteConfig.quick() if args.quick else SuiteConfig.full()
-    if args.only is not None:
-        try:
-            config = config.only(args.only)
-        except ValueError as exc:
-            parser.error(f"--only: {exc}")
-    if args.runs is not None:
-        config = config.with_runs(args.runs)
-    if args.mujoco_runs is not None:
-        config = config.with_mujoco_runs(args.mujoco_runs)
-    if args.out:
-        out = args.out
-        if Path(out).is_dir() or out.endswith(("/", os.sep)):  # a folder: the report goes in it
-            out = str(Path(out) / "EVALUATION.md")
-    elif config.groups:
-        out = f"out/evaluation-{'-'.join(config.groups)}{'-quick' if args.quick else ''}/EVALUATION.md"
-    else:
-        out = "out/evaluation-quick/EVALUATION.md" if args.quick else "docs/EVALUATION.md"
-    progress = False if args.no_progress else None
-    if args.scheduler is None:
-        ev = evaluate(config, workers=args.workers, progress=progress)
-    else:
-        from ..studies.eval.distributed import connect
-
-        try:
-            client = connect(args.scheduler)
-        except (ModuleNotFoundError, OSError, TimeoutError) as exc:
-            print(f"omrctl: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
-            return 2
-        with client:
-            ev = evaluate(
-                config, workers=sum(client.nthreads().values()), progress=progress, executor=client.get_executor()
-            )
-    paths = write_report(ev, out, dpi=args.dpi)
-    print(f"{len(ev.results)} jobs in {format_seconds(ev.wall_time)} on {ev.workers} workers")
-    print("wrote " + ", ".join(str(p) for p in paths))
-    return 0
 
 
 def _params(args: argparse.Namespace) -> int:

@@ -28,12 +28,12 @@ from ...loop.metrics import RUN_SUMMARIES, MetricsAccumulator
 from ...world.plant import PlantBank, PlantOptions, PlantParams
 from ...world.references import Reference
 from ...world.sensors import EncoderOdometry, WheelEncoders
+from .conditions import INF
 from .draws import draw_runs
 from .sensing import install as install_sensing
 from .spec import (
     CONTROLLERS,
     EXTRA_CONTROLLERS,
-    INF,
     LOW_RATE_CONTROLLERS,
     MAIN_CONTROLLERS,
     MUJOCO_CONTROLLERS,

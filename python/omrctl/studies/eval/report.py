@@ -16,13 +16,13 @@ import numpy as np
 
 from ...core.progress import format_seconds
 from .claims import breaks, claims
+from .conditions import INF
 from .figures import plot_boxplots, plot_push_sweep, plot_rate_sweep, plot_success, plot_traces, plot_tuning
 from .jobs import JobResult, mujoco_available
 from .runner import Evaluation
 from .sensing_report import sensing_section, sensing_summary
 from .spec import (
     CONTROLLERS,
-    INF,
     MUJOCO_CONTROLLERS,
     PUSH_WIDTH,
     SCENARIOS,
