@@ -74,6 +74,33 @@ pub struct Output<T> {
     pub gain_capped: bool,
 }
 
+impl<T: Real> Output<T> {
+    /// An output of zeros and `false` flags (what [`Controller::step_into`] overwrites).
+    pub fn zeros() -> Self {
+        let z = T::zero();
+        let v = Vector3::zeros();
+        Output {
+            u: v,
+            u_a: v,
+            u_s: v,
+            switch: z,
+            s: v,
+            eps: v,
+            e: v,
+            rho: v,
+            det: z,
+            s_hat: v,
+            eta_hat: v,
+            dt: z,
+            force_scale: z,
+            saturated: false,
+            traction_limited: false,
+            funnel_violated: false,
+            gain_capped: false,
+        }
+    }
+}
+
 /// The table of every [`Output`] field: `name: kind = "doc"` with kinds `vec3`, `scalar`
 /// and `flag`. The bindings and the C interface are generated from it, as for the
 /// parameters ([`crate::for_each_param!`]).
@@ -438,6 +465,16 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
     ///
     /// On error nothing changes: the state is exactly what it was before the call.
     pub fn step(&mut self, input: &Input<T>) -> Result<Output<T>, StepError> {
+        let mut out = Output::zeros();
+        self.step_into(input, &mut out)?;
+        Ok(out)
+    }
+
+    /// One control step written into `out` (firmware keeps one [`Output`] and has it
+    /// filled in place instead of copied out of a result): the same step as
+    /// [`Self::step`]. On error the state is exactly what it was before the call and
+    /// `out` holds no meaningful value.
+    pub fn step_into(&mut self, input: &Input<T>, out: &mut Output<T>) -> Result<(), StepError> {
         let first = self.state.steps == 0;
         let dt = self.checked_interval(input, first)?;
         let p = &self.params;
@@ -514,7 +551,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         };
 
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
-        let (mut out, kappa) = self.control(&theta_a_hat, &s_hat, &fls, &reg, tr, &g_inv, dt, mode);
+        let kappa = self.control(&theta_a_hat, &s_hat, &fls, &reg, tr, &g_inv, dt, mode, out);
         out.e = e;
         out.rho = bound.rho;
         out.funnel_violated = funnel_tr.violated;
@@ -524,9 +561,9 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let sum = theta_a_hat
             .as_slice()
             .iter()
-            .fold(non_finite_sum(&out), |acc, &x| acc + x * zero);
+            .fold(non_finite_sum(out), |acc, &x| acc + x * zero);
         if sum != zero {
-            if let Some(field) = first_non_finite(&out) {
+            if let Some(field) = first_non_finite(out) {
                 return Err(StepError::Overflow { field });
             }
             return Err(StepError::Overflow { field: "estimates" });
@@ -558,7 +595,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         state.q_u_a_prev = map3(&out.u_a, |x| x * kappa);
         state.elapsed = elapsed;
         state.steps = state.steps.saturating_add(1);
-        Ok(out)
+        Ok(())
     }
 
     /// Phase 1: every input finite, and the interval in `(0, dt_max]` (not checked on the
@@ -723,7 +760,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
 
     /// Phase 5: the control (30)–(32) with the updated estimates (`fls` is the FLS output
     /// `ϑ̂_bᵀY_b` at the updated weights), then the traction limit (D10) and the voltage
-    /// limit, and the product κλ of their scales. `e`, `rho` and
+    /// limit, written into `out`, and the product κλ of their scales. `e`, `rho` and
     /// `funnel_violated` are filled in by the caller.
     #[allow(clippy::too_many_arguments)]
     fn control(
@@ -736,7 +773,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         g_inv: &Vector3<T>,
         dt: T,
         mode: Mode,
-    ) -> (Output<T>, T) {
+        out: &mut Output<T>,
+    ) -> T {
         let p = &self.params;
         let b_hat = reg.y_a_t.mul_mat(theta_a_hat);
         let det = b_hat.determinant();
@@ -778,7 +816,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             (u_sum, T::one(), false)
         };
         let (u, kappa, saturated) = law::saturate(&u_f, p.law.u_max);
-        let out = Output {
+        *out = Output {
             u,
             u_a,
             u_s,
@@ -797,7 +835,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             funnel_violated: false,
             gain_capped,
         };
-        (out, kappa * lambda)
+        kappa * lambda
     }
 }
 

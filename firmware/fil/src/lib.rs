@@ -27,8 +27,8 @@ pub mod wire;
 pub use device::{Device, Rx, Tx};
 use nalgebra::Vector3;
 use omrctl_core::{
-    Estimator, EstimatorInput, EstimatorParams, EstimatorState, Input, PaperCase, PaperParams,
-    ParamError, PoseFix, RobotModel, TickClock,
+    Estimator, EstimatorInput, EstimatorParams, EstimatorState, Input, Output, PaperCase,
+    PaperParams, ParamError, PoseFix, RobotModel, TickClock,
 };
 pub use omrctl_fw_ctl::{Ctrl, CtrlState};
 use snap::{Counters, Retained};
@@ -144,6 +144,9 @@ pub struct Loop {
     cfg: Config,
     n: Counters,
     pending: Option<Sensor>,
+    /// The step's output, filled in place by [`Ctrl::step_into`] (not copied out of a
+    /// result); read only after an accepted step.
+    out: Output<f32>,
     since_valid: u32,
     tripped: bool,
     anchor: bool,
@@ -173,6 +176,7 @@ impl Loop {
             cfg,
             n: Counters::default(),
             pending: None,
+            out: Output::zeros(),
             since_valid: 0,
             tripped: false,
             anchor: false,
@@ -291,15 +295,12 @@ impl Loop {
             xi_d_dot: Vector3::from(s.dq_d),
             xi_d_ddot: Vector3::from(s.ddq_d),
         };
-        // Read in place, not moved out of the result (a copy of the whole output).
-        let r = self.ctrl.step(&input);
-        let o = match &r {
-            Ok(o) => o,
-            Err(_) => {
-                *st |= status::CTL_REJECT;
-                return false;
-            }
-        };
+        // Written in place, not moved out of a result (a copy of the whole output).
+        if self.ctrl.step_into(&input, &mut self.out).is_err() {
+            *st |= status::CTL_REJECT;
+            return false;
+        }
+        let o = &self.out;
         for i in 0..3 {
             self.duty[i] = duty_of(o.u[i], self.u_max);
             let r = o.e[i].abs() / o.rho[i];
