@@ -523,8 +523,10 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The small
         // estimates (ϑ̂_a, ŝ) are updated in copies; ϑ̂_b, the largest part of the state, is
         // read once here and written once, in place, when the step is accepted.
+        // ϑ̂_a is updated in place and put back from this copy if the step is rejected (one
+        // copy an accepted step, not one in and one out).
         let (fls_old, y_b_sq) = adapt::fls_output(&self.state.est.theta_b_hat, &self.y_b);
-        let mut theta_a_hat = self.state.est.theta_a_hat;
+        let theta_a_before = self.state.est.theta_a_hat;
         let mut s_hat = self.state.est.s_hat;
         let rank_one = if first || !matches!(mode, Mode::Nominal | Mode::Limited) {
             // ŝ(0) = s(0): the prediction error starts at zero. While frozen, the
@@ -534,8 +536,10 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             None
         } else {
             let sig = (fls_old, y_b_sq);
-            Some(self.adapt(
-                &mut theta_a_hat,
+            Some(Self::adapt(
+                &self.params,
+                &self.derived,
+                &mut self.state,
                 &mut s_hat,
                 sig,
                 dt,
@@ -545,13 +549,14 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
                 mode,
             ))
         };
+        let theta_a_hat = &self.state.est.theta_a_hat;
         let fls = match &rank_one {
             Some(b) => b.fls_output(&fls_old, y_b_sq),
             None => fls_old,
         };
 
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
-        let kappa = self.control(&theta_a_hat, &s_hat, &fls, &reg, tr, &g_inv, dt, mode, out);
+        let kappa = self.control(theta_a_hat, &s_hat, &fls, &reg, tr, &g_inv, dt, mode, out);
         out.e = e;
         out.rho = bound.rho;
         out.funnel_violated = funnel_tr.violated;
@@ -563,6 +568,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             .iter()
             .fold(non_finite_sum(out), |acc, &x| acc + x * zero);
         if sum != zero {
+            self.state.est.theta_a_hat = theta_a_before;
             if let Some(field) = first_non_finite(out) {
                 return Err(StepError::Overflow { field });
             }
@@ -576,10 +582,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             None => self.theta_b_bound,
         };
         if b_bound.partial_cmp(&half_max::<T>()) != Some(core::cmp::Ordering::Less) {
+            self.state.est.theta_a_hat = theta_a_before;
             return Err(StepError::Overflow { field: "estimates" });
         }
 
-        // Commit: nothing above changed the state.
+        // Commit: nothing above changed the state but ϑ̂_a, updated in place.
         let state = &mut self.state;
         if let Some(b) = &rank_one {
             b.apply(&mut state.est.theta_b_hat, &self.y_b);
@@ -589,7 +596,6 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
                 adapt::amax(&state.est.theta_b_hat)
             };
         }
-        state.est.theta_a_hat = theta_a_hat;
         state.est.s_hat = s_hat;
         state.u_prev = out.u;
         state.q_u_a_prev = map3(&out.u_a, |x| x * kappa);
@@ -711,12 +717,13 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         }
     }
 
-    /// Phase 4: the adaptation (35), (37) over the interval `dt`: ϑ̂_a and ŝ in place, and
-    /// the update of ϑ̂_b returned. `fls` is `ϑ̂_bᵀY_b` at the old weights.
+    /// Phase 4: the adaptation (35), (37) over the interval `dt`: ϑ̂_a (in `state`) and ŝ
+    /// in place, and the update of ϑ̂_b returned. `fls` is `ϑ̂_bᵀY_b` at the old weights.
     #[allow(clippy::too_many_arguments)]
     fn adapt(
-        &self,
-        theta_a_hat: &mut SMatrix<T, 6, 3>,
+        p: &Params<T, F, NB>,
+        derived: &Derived<T>,
+        state: &mut State<T, NB>,
         s_hat: &mut Vector3<T>,
         (fls, y_b_sq): (Vector3<T>, T),
         dt: T,
@@ -725,21 +732,19 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         reg: &Regressors<T>,
         mode: Mode,
     ) -> RankOne<T> {
-        let p = &self.params;
         let gains = AdaptGains {
             tracking: mode != Mode::Limited,
             gamma_1: p.adapt.gamma_1,
             gamma_2: p.adapt.gamma_2,
             sigma_1: p.adapt.sigma_1,
             beta: p.adapt.beta,
-            centre: self.derived.leak_to_prior.then_some(&p.prior.theta_a_prior),
-            bounds: self
-                .derived
+            centre: derived.leak_to_prior.then_some(&p.prior.theta_a_prior),
+            bounds: derived
                 .project
                 .then_some((&p.prior.theta_a_min, &p.prior.theta_a_max)),
         };
         // The known part of η enters the serial-parallel model (35) as ψ does.
-        let psi = if self.derived.eta_prior {
+        let psi = if derived.eta_prior {
             zip3(&tr.psi, &reg.eta_known, |a, b| a + b)
         } else {
             tr.psi
@@ -752,10 +757,16 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             y_a_t: reg.y_a_t,
             fls,
             y_b_sq,
-            u: self.state.u_prev,
-            q_u_a: self.state.q_u_a_prev,
+            u: state.u_prev,
+            q_u_a: state.q_u_a_prev,
         };
-        adapt::update(p.adapt.realisation, &gains, theta_a_hat, s_hat, &sig)
+        adapt::update(
+            p.adapt.realisation,
+            &gains,
+            &mut state.est.theta_a_hat,
+            s_hat,
+            &sig,
+        )
     }
 
     /// Phase 5: the control (30)–(32) with the updated estimates (`fls` is the FLS output
