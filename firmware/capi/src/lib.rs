@@ -515,16 +515,18 @@ impl Slot {
     fn step(&mut self, input: &omrctl_input) -> Result<omrctl_output, omrctl_status> {
         let t = self.timed_mut()?;
         let before = t.clock;
+        // Filled in place (not copied out of a result) and converted from there.
+        let mut o = Output::zeros();
         let r = t
             .clock
             .interval(input.ticks)
-            .and_then(|dt| t.ctrl.step(&to_input(input, dt)));
+            .and_then(|dt| t.ctrl.step_into(&to_input(input, dt), &mut o));
         if let Err(StepError::NonFinite { .. } | StepError::Overflow { .. }) = r {
             t.clock = before;
         }
         self.clear_error();
         match r {
-            Ok(o) => Ok(from_output(&o)),
+            Ok(()) => Ok(from_output(&o)),
             Err(StepError::NonFinite { field }) => {
                 Err(self.set_error(OMRCTL_ERR_NON_FINITE, field, "is not finite"))
             }
