@@ -142,7 +142,8 @@ static bool reference(uint8_t traj, uint32_t k, fil_sensor *s) {
 
 enum { FRAME_BAD, FRAME_SENSOR, FRAME_TICK, FRAME_FORGET };
 
-/* Parses one decoded payload (host -> firmware); a sensor frame into *s. */
+/* Parses one decoded payload (host -> firmware); a sensor frame into *s, which is
+ * written only when the frame is a valid sensor frame (so *s may be the pending one). */
 static int parse_host(const uint8_t *p, size_t len, fil_sensor *s) {
   if (len < 7) return FRAME_BAD;
   size_t n = len - 4, body = n - 3;
@@ -152,6 +153,11 @@ static int parse_host(const uint8_t *p, size_t len, fil_sensor *s) {
   if ((kind == FIL_SENSOR && body == 65) || (kind == FIL_SENSOR_TRAJ && (body == 34 || body == 22))) {
     bool with_fix = kind == FIL_SENSOR ? b[16] == 1 : body == 34;
     if (b[16] != (with_fix ? 1 : 0)) return FRAME_BAD;
+    if (kind == FIL_SENSOR_TRAJ) {
+      /* First: it refuses an unknown trajectory before writing anything. */
+      const uint8_t *at = b + (with_fix ? 29 : 17);
+      if (!reference(at[0], le32(at + 1), s)) return FRAME_BAD;
+    }
     s->seq = le16(p + 1);
     for (int i = 0; i < 3; i++) s->enc[i] = (int32_t)le32(b + 4 * i);
     s->gyro = f32_of(le32(b + 12));
@@ -161,9 +167,6 @@ static int parse_host(const uint8_t *p, size_t len, fil_sensor *s) {
       f3(b + 29, s->q_d);
       f3(b + 41, s->dq_d);
       f3(b + 53, s->ddq_d);
-    } else {
-      const uint8_t *at = b + (with_fix ? 29 : 17);
-      if (!reference(at[0], le32(at + 1), s)) return FRAME_BAD;
     }
     return FRAME_SENSOR;
   }
@@ -327,11 +330,10 @@ __attribute__((noinline)) static bool delimited(fil_loop *lp, fil_retained *kept
   lp->rx_over = false;
   uint8_t p[FIL_MAX_PAYLOAD];
   int n = over ? -1 : fil_cobs_decode(lp->rx, len, p, sizeof p);
-  fil_sensor s;
-  int f = n < 0 ? FRAME_BAD : parse_host(p, (size_t)n, &s);
+  /* Parsed into place (not copied): only a valid sensor frame writes it. */
+  int f = n < 0 ? FRAME_BAD : parse_host(p, (size_t)n, &lp->pending);
   switch (f) {
   case FRAME_SENSOR:
-    lp->pending = s;
     lp->has_pending = true;
     return false;
   case FRAME_TICK:
