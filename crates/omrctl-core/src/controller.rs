@@ -312,6 +312,9 @@ pub struct Controller<T, F, const NB: usize> {
     /// overwrites all of it before reading it), kept here so that the step neither
     /// zero-fills nor copies an NB-vector on its stack.
     y_b: SVector<T, NB>,
+    /// The funnel transform of the current step: scratch like `y_b` (written whole by
+    /// every step before it is read), so that it is not copied into place.
+    funnel_tr: Transformed<T>,
 }
 
 /// The fraction of the largest finite value above which the carried bound on `max |ϑ̂_b|`
@@ -377,6 +380,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         Ok(Self {
             theta_b_bound: adapt::amax(&state.est.theta_b_hat),
             y_b: SVector::zeros(),
+            funnel_tr: Transformed::zeros(),
             state,
             derived: Derived::of(&params),
             params,
@@ -499,19 +503,21 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let e = zip3(&input.xi, &input.xi_d, |a, b| a - b);
         let e_dot = zip3(&input.xi_dot, &input.xi_d_dot, |a, b| a - b);
         let lambda_s = p.law.lambda_s;
-        let funnel_tr = funnel::transform(
+        funnel::transform_into(
             &bound,
             &e,
             &e_dot,
             &input.xi_d_ddot,
             lambda_s,
             p.funnel.x_max,
+            &mut self.funnel_tr,
         );
+        let funnel_tr = &self.funnel_tr;
         let reg = self.regressors(input);
-        let mode = self.mode(&funnel_tr, &reg);
+        let mode = self.mode(funnel_tr, &reg);
         let plain;
         let tr = if p.funnel.prescribed_performance && mode != Mode::Recovering {
-            &funnel_tr
+            funnel_tr
         } else {
             plain = funnel::transform_plain(&bound, &e, &e_dot, &input.xi_d_ddot, lambda_s);
             &plain

@@ -98,19 +98,43 @@ pub fn transform<T: Real>(
     lambda_s: T,
     x_max: T,
 ) -> Transformed<T> {
+    let mut out = Transformed::zeros();
+    transform_into(bound, e, e_dot, xi_d_ddot, lambda_s, x_max, &mut out);
+    out
+}
+
+impl<T: Real> Transformed<T> {
+    /// All zeros, `violated = false` (what [`transform_into`] overwrites).
+    pub fn zeros() -> Self {
+        Transformed {
+            x: Vector3::zeros(),
+            x_dot: Vector3::zeros(),
+            eps: Vector3::zeros(),
+            eps_dot: Vector3::zeros(),
+            s: Vector3::zeros(),
+            big_g: Vector3::zeros(),
+            psi: Vector3::zeros(),
+            violated: false,
+        }
+    }
+}
+
+/// [`transform`] written into `out` (every field of it), for a caller that keeps one
+/// instead of having the result copied into place.
+#[inline]
+pub fn transform_into<T: Real>(
+    bound: &Bound<T>,
+    e: &Vector3<T>,
+    e_dot: &Vector3<T>,
+    xi_d_ddot: &Vector3<T>,
+    lambda_s: T,
+    x_max: T,
+    out: &mut Transformed<T>,
+) {
     let one = T::one();
     let two = c::<T>(2.0);
     let half = c::<T>(0.5);
-    let mut out = Transformed {
-        x: Vector3::zeros(),
-        x_dot: Vector3::zeros(),
-        eps: Vector3::zeros(),
-        eps_dot: Vector3::zeros(),
-        s: Vector3::zeros(),
-        big_g: Vector3::zeros(),
-        psi: Vector3::zeros(),
-        violated: false,
-    };
+    out.violated = false;
     for i in 0..3 {
         let rho = bound.rho[i];
         let rho_dot = bound.rho_dot[i];
@@ -144,7 +168,6 @@ pub fn transform<T: Real>(
             - two * x_dot * rho_dot
             - x * bound.rho_ddot[i];
     }
-    out
 }
 
 /// The ablation without prescribed performance: a plain sliding surface on the error,
