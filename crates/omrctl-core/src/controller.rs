@@ -74,6 +74,33 @@ pub struct Output<T> {
     pub gain_capped: bool,
 }
 
+impl<T: Real> Output<T> {
+    /// An output of zeros and `false` flags (what [`Controller::step_into`] overwrites).
+    pub fn zeros() -> Self {
+        let z = T::zero();
+        let v = Vector3::zeros();
+        Output {
+            u: v,
+            u_a: v,
+            u_s: v,
+            switch: z,
+            s: v,
+            eps: v,
+            e: v,
+            rho: v,
+            det: z,
+            s_hat: v,
+            eta_hat: v,
+            dt: z,
+            force_scale: z,
+            saturated: false,
+            traction_limited: false,
+            funnel_violated: false,
+            gain_capped: false,
+        }
+    }
+}
+
 /// The table of every [`Output`] field: `name: kind = "doc"` with kinds `vec3`, `scalar`
 /// and `flag`. The bindings and the C interface are generated from it, as for the
 /// parameters ([`crate::for_each_param!`]).
@@ -285,6 +312,9 @@ pub struct Controller<T, F, const NB: usize> {
     /// overwrites all of it before reading it), kept here so that the step neither
     /// zero-fills nor copies an NB-vector on its stack.
     y_b: SVector<T, NB>,
+    /// The funnel transform of the current step: scratch like `y_b` (written whole by
+    /// every step before it is read), so that it is not copied into place.
+    funnel_tr: Transformed<T>,
 }
 
 /// The fraction of the largest finite value above which the carried bound on `max |ϑ̂_b|`
@@ -350,6 +380,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         Ok(Self {
             theta_b_bound: adapt::amax(&state.est.theta_b_hat),
             y_b: SVector::zeros(),
+            funnel_tr: Transformed::zeros(),
             state,
             derived: Derived::of(&params),
             params,
@@ -438,6 +469,16 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
     ///
     /// On error nothing changes: the state is exactly what it was before the call.
     pub fn step(&mut self, input: &Input<T>) -> Result<Output<T>, StepError> {
+        let mut out = Output::zeros();
+        self.step_into(input, &mut out)?;
+        Ok(out)
+    }
+
+    /// One control step written into `out` (firmware keeps one [`Output`] and has it
+    /// filled in place instead of copied out of a result): the same step as
+    /// [`Self::step`]. On error the state is exactly what it was before the call and
+    /// `out` holds no meaningful value.
+    pub fn step_into(&mut self, input: &Input<T>, out: &mut Output<T>) -> Result<(), StepError> {
         let first = self.state.steps == 0;
         let dt = self.checked_interval(input, first)?;
         let p = &self.params;
@@ -462,19 +503,21 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let e = zip3(&input.xi, &input.xi_d, |a, b| a - b);
         let e_dot = zip3(&input.xi_dot, &input.xi_d_dot, |a, b| a - b);
         let lambda_s = p.law.lambda_s;
-        let funnel_tr = funnel::transform(
+        funnel::transform_into(
             &bound,
             &e,
             &e_dot,
             &input.xi_d_ddot,
             lambda_s,
             p.funnel.x_max,
+            &mut self.funnel_tr,
         );
+        let funnel_tr = &self.funnel_tr;
         let reg = self.regressors(input);
-        let mode = self.mode(&funnel_tr, &reg);
+        let mode = self.mode(funnel_tr, &reg);
         let plain;
         let tr = if p.funnel.prescribed_performance && mode != Mode::Recovering {
-            &funnel_tr
+            funnel_tr
         } else {
             plain = funnel::transform_plain(&bound, &e, &e_dot, &input.xi_d_ddot, lambda_s);
             &plain
@@ -486,8 +529,10 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         // Algorithm 1 line 9: adapt over the interval just ended, (35) and (37). The small
         // estimates (ϑ̂_a, ŝ) are updated in copies; ϑ̂_b, the largest part of the state, is
         // read once here and written once, in place, when the step is accepted.
+        // ϑ̂_a is updated in place and put back from this copy if the step is rejected (one
+        // copy an accepted step, not one in and one out).
         let (fls_old, y_b_sq) = adapt::fls_output(&self.state.est.theta_b_hat, &self.y_b);
-        let mut theta_a_hat = self.state.est.theta_a_hat;
+        let theta_a_before = self.state.est.theta_a_hat;
         let mut s_hat = self.state.est.s_hat;
         let rank_one = if first || !matches!(mode, Mode::Nominal | Mode::Limited) {
             // ŝ(0) = s(0): the prediction error starts at zero. While frozen, the
@@ -497,8 +542,10 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             None
         } else {
             let sig = (fls_old, y_b_sq);
-            Some(self.adapt(
-                &mut theta_a_hat,
+            Some(Self::adapt(
+                &self.params,
+                &self.derived,
+                &mut self.state,
                 &mut s_hat,
                 sig,
                 dt,
@@ -508,13 +555,14 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
                 mode,
             ))
         };
+        let theta_a_hat = &self.state.est.theta_a_hat;
         let fls = match &rank_one {
             Some(b) => b.fls_output(&fls_old, y_b_sq),
             None => fls_old,
         };
 
         // Algorithm 1 line 8: the control (30)–(32) with the updated estimates.
-        let (mut out, kappa) = self.control(&theta_a_hat, &s_hat, &fls, &reg, tr, &g_inv, dt, mode);
+        let kappa = self.control(theta_a_hat, &s_hat, &fls, &reg, tr, &g_inv, dt, mode, out);
         out.e = e;
         out.rho = bound.rho;
         out.funnel_violated = funnel_tr.violated;
@@ -524,9 +572,10 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         let sum = theta_a_hat
             .as_slice()
             .iter()
-            .fold(non_finite_sum(&out), |acc, &x| acc + x * zero);
+            .fold(non_finite_sum(out), |acc, &x| acc + x * zero);
         if sum != zero {
-            if let Some(field) = first_non_finite(&out) {
+            self.state.est.theta_a_hat = theta_a_before;
+            if let Some(field) = first_non_finite(out) {
                 return Err(StepError::Overflow { field });
             }
             return Err(StepError::Overflow { field: "estimates" });
@@ -539,10 +588,11 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             None => self.theta_b_bound,
         };
         if b_bound.partial_cmp(&half_max::<T>()) != Some(core::cmp::Ordering::Less) {
+            self.state.est.theta_a_hat = theta_a_before;
             return Err(StepError::Overflow { field: "estimates" });
         }
 
-        // Commit: nothing above changed the state.
+        // Commit: nothing above changed the state but ϑ̂_a, updated in place.
         let state = &mut self.state;
         if let Some(b) = &rank_one {
             b.apply(&mut state.est.theta_b_hat, &self.y_b);
@@ -552,13 +602,12 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
                 adapt::amax(&state.est.theta_b_hat)
             };
         }
-        state.est.theta_a_hat = theta_a_hat;
         state.est.s_hat = s_hat;
         state.u_prev = out.u;
         state.q_u_a_prev = map3(&out.u_a, |x| x * kappa);
         state.elapsed = elapsed;
         state.steps = state.steps.saturating_add(1);
-        Ok(out)
+        Ok(())
     }
 
     /// Phase 1: every input finite, and the interval in `(0, dt_max]` (not checked on the
@@ -674,12 +723,13 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         }
     }
 
-    /// Phase 4: the adaptation (35), (37) over the interval `dt`: ϑ̂_a and ŝ in place, and
-    /// the update of ϑ̂_b returned. `fls` is `ϑ̂_bᵀY_b` at the old weights.
+    /// Phase 4: the adaptation (35), (37) over the interval `dt`: ϑ̂_a (in `state`) and ŝ
+    /// in place, and the update of ϑ̂_b returned. `fls` is `ϑ̂_bᵀY_b` at the old weights.
     #[allow(clippy::too_many_arguments)]
     fn adapt(
-        &self,
-        theta_a_hat: &mut SMatrix<T, 6, 3>,
+        p: &Params<T, F, NB>,
+        derived: &Derived<T>,
+        state: &mut State<T, NB>,
         s_hat: &mut Vector3<T>,
         (fls, y_b_sq): (Vector3<T>, T),
         dt: T,
@@ -688,21 +738,19 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         reg: &Regressors<T>,
         mode: Mode,
     ) -> RankOne<T> {
-        let p = &self.params;
         let gains = AdaptGains {
             tracking: mode != Mode::Limited,
             gamma_1: p.adapt.gamma_1,
             gamma_2: p.adapt.gamma_2,
             sigma_1: p.adapt.sigma_1,
             beta: p.adapt.beta,
-            centre: self.derived.leak_to_prior.then_some(&p.prior.theta_a_prior),
-            bounds: self
-                .derived
+            centre: derived.leak_to_prior.then_some(&p.prior.theta_a_prior),
+            bounds: derived
                 .project
                 .then_some((&p.prior.theta_a_min, &p.prior.theta_a_max)),
         };
         // The known part of η enters the serial-parallel model (35) as ψ does.
-        let psi = if self.derived.eta_prior {
+        let psi = if derived.eta_prior {
             zip3(&tr.psi, &reg.eta_known, |a, b| a + b)
         } else {
             tr.psi
@@ -715,15 +763,21 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             y_a_t: reg.y_a_t,
             fls,
             y_b_sq,
-            u: self.state.u_prev,
-            q_u_a: self.state.q_u_a_prev,
+            u: state.u_prev,
+            q_u_a: state.q_u_a_prev,
         };
-        adapt::update(p.adapt.realisation, &gains, theta_a_hat, s_hat, &sig)
+        adapt::update(
+            p.adapt.realisation,
+            &gains,
+            &mut state.est.theta_a_hat,
+            s_hat,
+            &sig,
+        )
     }
 
     /// Phase 5: the control (30)–(32) with the updated estimates (`fls` is the FLS output
     /// `ϑ̂_bᵀY_b` at the updated weights), then the traction limit (D10) and the voltage
-    /// limit, and the product κλ of their scales. `e`, `rho` and
+    /// limit, written into `out`, and the product κλ of their scales. `e`, `rho` and
     /// `funnel_violated` are filled in by the caller.
     #[allow(clippy::too_many_arguments)]
     fn control(
@@ -736,7 +790,8 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
         g_inv: &Vector3<T>,
         dt: T,
         mode: Mode,
-    ) -> (Output<T>, T) {
+        out: &mut Output<T>,
+    ) -> T {
         let p = &self.params;
         let b_hat = reg.y_a_t.mul_mat(theta_a_hat);
         let det = b_hat.determinant();
@@ -778,7 +833,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             (u_sum, T::one(), false)
         };
         let (u, kappa, saturated) = law::saturate(&u_f, p.law.u_max);
-        let out = Output {
+        *out = Output {
             u,
             u_a,
             u_s,
@@ -797,7 +852,7 @@ impl<T: Real, F: FuzzyBasis<T, NB>, const NB: usize> Controller<T, F, NB> {
             funnel_violated: false,
             gain_capped,
         };
-        (out, kappa * lambda)
+        kappa * lambda
     }
 }
 
