@@ -1,5 +1,5 @@
 """The report's section on the sensing axis (the ``"sensing"`` group): the four sensing
-modes on every scenario, the slip events, and the issue-level targets of the recommended
+modes on every scenario, the slip events, and the sensing targets of the recommended
 preset with the estimator in the loop, each judged met or not from the runs.
 
 Tail errors are paired run for run with the true-state run of the same scenario, event,
