@@ -1,8 +1,6 @@
 //! Consistent Overhead Byte Stuffing: a frame's bytes without any 0x00, so that one 0x00
 //! delimits frames and a corrupted byte costs at most the frame it is in.
 
-use omrctl_core::crc::Crc32;
-
 /// The largest payload a frame may carry (bytes).
 pub const MAX_PAYLOAD: usize = 96;
 /// The largest COBS encoding of [`MAX_PAYLOAD`] bytes (one code byte per 254 and one more).
@@ -56,46 +54,6 @@ pub fn decode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
         }
         if code != 0xFF && !it.as_slice().is_empty() {
             *dst.get_mut(out)? = 0;
-            out += 1;
-        }
-    }
-    Some(out)
-}
-
-/// Decodes the frame in `buf[..len]` in place (the decoded bytes end up at `buf[..n]`)
-/// and runs `crc` over every decoded byte; the decoded length, or `None` exactly when
-/// [`decode`] refuses the same bytes (with a destination of [`MAX_PAYLOAD`] bytes). One
-/// pass: what the receiver does with a frame at its delimiter.
-pub fn decode_in_place(buf: &mut [u8], len: usize, crc: &mut Crc32) -> Option<usize> {
-    let src_end = len.min(buf.len());
-    let mut r = 0usize;
-    let mut out = 0usize;
-    while r < src_end {
-        let code = *buf.get(r)? as usize;
-        if code == 0 {
-            return None;
-        }
-        r += 1;
-        let end = r + code - 1;
-        if end > src_end || out + (code - 1) > MAX_PAYLOAD {
-            return None;
-        }
-        while r < end {
-            let b = *buf.get(r)?;
-            if b == 0 {
-                return None;
-            }
-            *buf.get_mut(out)? = b;
-            crc.push(b);
-            out += 1;
-            r += 1;
-        }
-        if code != 0xFF && r < src_end {
-            if out >= MAX_PAYLOAD {
-                return None;
-            }
-            *buf.get_mut(out)? = 0;
-            crc.push(0);
             out += 1;
         }
     }
@@ -165,31 +123,33 @@ mod tests {
         assert_eq!(encode(&[1, 2, 3], &mut out[..3]), None, "dst too short");
     }
 
-    /// The in-place decode refuses exactly what `decode` refuses and otherwise gives its
-    /// bytes and their CRC, on valid frames, frames with corrupted bytes and random bytes.
+    /// The receiver's decode as the bytes arrive ([`crate::Rx`]) refuses exactly what the
+    /// receiver of a whole frame did (a frame longer than [`MAX_ENCODED`], or one that
+    /// `decode` refuses into [`MAX_PAYLOAD`] bytes) and otherwise gives `decode`'s bytes
+    /// and their CRC: on valid frames, frames with a corrupted byte, random bytes and
+    /// frames too long.
     #[test]
-    fn in_place_decode_is_decode() {
+    fn the_receivers_decode_is_decode() {
+        use omrctl_core::crc::Crc32;
         let mut seed = 0x1234_5678u32;
         let mut next = || {
             seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (seed >> 24) as u8
         };
-        let (mut valid, mut refused) = (0, 0);
+        let (mut valid, mut refused, mut long) = (0, 0, 0);
+        let mut rx = crate::Rx::new();
         for round in 0..20_000 {
-            let len = usize::from(next()) % (MAX_ENCODED + 3);
-            let mut src = [0u8; MAX_ENCODED + 3];
+            let len = usize::from(next()) % (MAX_ENCODED + 40);
+            let mut src = [0u8; 400];
             let mut src_len = len;
             if round % 2 == 0 {
                 // A valid encoding of a payload with some zeros, then maybe one byte hit.
-                let mut raw = [0u8; MAX_PAYLOAD + 8];
-                let m = len.min(MAX_PAYLOAD + 8);
+                let mut raw = [0u8; MAX_PAYLOAD + 40];
+                let m = len.min(raw.len());
                 for b in raw.iter_mut().take(m) {
                     *b = if next() < 40 { 0 } else { next() };
                 }
-                let mut enc = [0u8; 400];
-                let n = encode(&raw[..m], &mut enc).unwrap();
-                let n = n.min(src.len());
-                src[..n].copy_from_slice(&enc[..n]);
+                let n = encode(&raw[..m], &mut src).unwrap();
                 src_len = n;
                 if round % 4 == 0 && n > 0 {
                     let at = usize::from(next()) % n;
@@ -200,25 +160,49 @@ mod tests {
                     *b = next();
                 }
             }
-            let n = src_len.min(MAX_ENCODED);
+            // A zero on the wire is a delimiter: a frame's bytes are the others.
+            for b in src.iter_mut().take(src_len) {
+                if *b == 0 {
+                    *b = 1 + next() % 255;
+                }
+            }
+            let frame = &src[..src_len];
             let mut want = [0u8; MAX_PAYLOAD];
-            let r = decode(&src[..n], &mut want);
-            let mut buf = [0u8; MAX_ENCODED];
-            buf[..n].copy_from_slice(&src[..n]);
-            let mut sum = Crc32::new();
-            let got = decode_in_place(&mut buf, n, &mut sum);
-            assert_eq!(got, r, "{:02x?}", &src[..n]);
-            if let Some(m) = r {
-                assert_eq!(buf[..m], want[..m]);
-                let mut c = Crc32::new();
-                c.update(&want[..m]);
-                assert_eq!(sum, c);
-                valid += 1;
+            let r = if frame.len() > MAX_ENCODED {
+                long += 1;
+                None
             } else {
-                refused += 1;
+                decode(frame, &mut want)
+            };
+            for &b in frame {
+                assert!(!rx.push(b));
+            }
+            assert_eq!(
+                rx.push(0),
+                !frame.is_empty(),
+                "a delimiter ends a non-empty frame"
+            );
+            let got = rx.take();
+            match r {
+                Some(m) => {
+                    let (bytes, sum) = got.expect("refused a frame decode accepts");
+                    assert_eq!(bytes, &want[..m]);
+                    let mut c = Crc32::new();
+                    c.update(&want[..m]);
+                    assert_eq!(sum, c);
+                    valid += 1;
+                }
+                None => {
+                    assert!(got.is_err(), "accepted {frame:02x?}");
+                    refused += 1;
+                }
             }
         }
-        assert!(valid > 4000 && refused > 4000, "{valid} {refused}");
+        assert!(
+            valid > 4000 && refused > 4000 && long > 1000,
+            "{valid} {refused} {long}"
+        );
+        assert!(!rx.push(0), "an empty frame is no frame");
     }
 
     #[test]
