@@ -142,12 +142,17 @@ static bool reference(uint8_t traj, uint32_t k, fil_sensor *s) {
 
 enum { FRAME_BAD, FRAME_SENSOR, FRAME_TICK, FRAME_FORGET };
 
-/* Parses one decoded payload (host -> firmware); a sensor frame into *s, which is
- * written only when the frame is a valid sensor frame (so *s may be the pending one). */
-static int parse_host(const uint8_t *p, size_t len, fil_sensor *s) {
+/* fil_crc32 of any bytes followed by the little-endian bytes of their own CRC: a
+ * frame data | crc(data) is checked by the CRC of all its bytes. */
+#define CRC_RESIDUE 0x2144DF1Cu
+
+/* Parses one decoded payload (host -> firmware), given sum, the CRC-32 of all its
+ * len bytes; a sensor frame into *s, which is written only when the frame is a valid
+ * sensor frame (so *s may be the pending one). */
+static int parse_host(const uint8_t *p, size_t len, uint32_t sum, fil_sensor *s) {
   if (len < 7) return FRAME_BAD;
   size_t n = len - 4, body = n - 3;
-  if (fil_crc32(p, n) != le32(p + n)) return FRAME_BAD;
+  if (sum != CRC_RESIDUE) return FRAME_BAD;
   const uint8_t *b = p + 3;
   uint8_t kind = p[0];
   if ((kind == FIL_SENSOR && body == 65) || (kind == FIL_SENSOR_TRAJ && (body == 34 || body == 22))) {
@@ -305,8 +310,10 @@ omrctl_status fil_boot(fil_loop *lp, uint8_t paper_case, bool watchdog, const fi
   const omrctl_params *p = c == 2 ? &fil_params_case2 : &fil_params_case1;
   omrctl_status st = init(lp, p);
   if (st != OMRCTL_OK) return st;
-  /* Everything after the estimator starts at zero (false, no frame pending). */
+  /* Everything after the estimator starts at zero (false, no frame pending), but the
+   * receiver's empty CRC. */
   __builtin_memset(&lp->pending, 0, sizeof *lp - offsetof(fil_loop, pending));
+  lp->rx_crc = 0xFFFFFFFFu;
   lp->u_max = p->u_max;
   lp->watchdog = watchdog;
   lp->paper_case = c;
@@ -322,16 +329,16 @@ omrctl_status fil_boot(fil_loop *lp, uint8_t paper_case, bool watchdog, const fi
   return OMRCTL_OK;
 }
 
-/* A delimiter ended a frame: decode it and act on it; true for a TICK. */
+/* A delimiter ended a frame: check and parse it and act on it; true for a TICK. */
 __attribute__((noinline)) static bool delimited(fil_loop *lp, fil_retained *kept) {
-  size_t len = lp->rx_len;
-  bool over = lp->rx_over;
-  lp->rx_len = 0;
-  lp->rx_over = false;
-  uint8_t p[FIL_MAX_PAYLOAD];
-  int n = over ? -1 : fil_cobs_decode(lp->rx, len, p, sizeof p);
+  uint32_t len = lp->rx_len, crc = lp->rx_crc;
+  /* Refused: the payload too long, or its last block incomplete. */
+  bool bad = lp->rx_over || len != lp->rx_end;
+  lp->rx_len = lp->rx_end = 0;
+  lp->rx_zero = lp->rx_over = false;
+  lp->rx_crc = 0xFFFFFFFFu;
   /* Parsed into place (not copied): only a valid sensor frame writes it. */
-  int f = n < 0 ? FRAME_BAD : parse_host(p, (size_t)n, &lp->pending);
+  int f = bad ? FRAME_BAD : parse_host(lp->rx, len, ~crc, &lp->pending);
   switch (f) {
   case FRAME_SENSOR:
     lp->has_pending = true;
@@ -347,15 +354,45 @@ __attribute__((noinline)) static bool delimited(fil_loop *lp, fil_retained *kept
   }
 }
 
+/* A COBS code byte b: the zero the previous block ended with, then a block of b - 1
+ * bytes. (A frame is accepted exactly when fil_cobs_decode accepts it into
+ * FIL_MAX_PAYLOAD bytes, with the same bytes; one longer than FIL_MAX_ENCODED never is.) */
+static void rx_code(fil_loop *lp, uint8_t b) {
+  if (lp->rx_zero) {
+    uint32_t n = lp->rx_len;
+    if (n < FIL_MAX_PAYLOAD) {
+      lp->rx[n] = 0;
+      lp->rx_len = n + 1;
+      lp->rx_crc = crc_table[lp->rx_crc & 0xFFu] ^ (lp->rx_crc >> 8);
+    } else {
+      lp->rx_over = true;
+    }
+  }
+  lp->rx_zero = b != 0xFF;
+  uint32_t end = lp->rx_len + b - 1u;
+  if (end > FIL_MAX_PAYLOAD) {
+    /* Refused; what follows is read as codes until the delimiter. */
+    lp->rx_over = true;
+    lp->rx_end = lp->rx_len;
+  } else {
+    lp->rx_end = end;
+  }
+}
+
 bool fil_receive(fil_loop *lp, uint8_t b, fil_retained *kept) {
   if (b != 0) {
-    if (lp->rx_len < FIL_MAX_ENCODED)
-      lp->rx[lp->rx_len++] = b;
-    else
-      lp->rx_over = true;
+    uint32_t n = lp->rx_len;
+    if (n < lp->rx_end) { /* data: n < rx_end <= FIL_MAX_PAYLOAD */
+      lp->rx[n] = b;
+      lp->rx_len = n + 1;
+      lp->rx_crc = crc_table[(lp->rx_crc ^ b) & 0xFFu] ^ (lp->rx_crc >> 8);
+    } else {
+      rx_code(lp, b);
+    }
     return false;
   }
-  if (lp->rx_len == 0 && !lp->rx_over) return false;
+  /* Any byte since the last delimiter left one of these set. */
+  if (lp->rx_len == 0 && lp->rx_end == 0 && !lp->rx_zero && !lp->rx_over) return false;
   return delimited(lp, kept);
 }
 

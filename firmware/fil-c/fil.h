@@ -91,9 +91,15 @@ typedef struct {
   int16_t duty[3], held[3];
   bool has_pending, tripped, anchor, warm, watchdog;
   uint8_t paper_case;
-  uint16_t rx_len;
-  bool rx_over;
-  uint8_t rx[FIL_MAX_ENCODED];
+  /* The frame being received, decoded as its bytes arrive (fil_receive): rx_len
+   * bytes so far, the current COBS block's data ending at rx_end (rx_len == rx_end:
+   * the next byte is a code), rx_zero when a zero comes before the next block,
+   * rx_over when the payload ran past FIL_MAX_PAYLOAD, rx_crc the running CRC-32 of
+   * the decoded bytes. */
+  uint32_t rx_len, rx_end;
+  bool rx_zero, rx_over;
+  uint32_t rx_crc;
+  uint8_t rx[FIL_MAX_PAYLOAD];
 } fil_loop;
 
 /* Boots for paper case 1 or 2 (warm from the newest valid snapshot in kept, else
