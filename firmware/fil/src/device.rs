@@ -208,13 +208,14 @@ impl Device {
     /// A delimiter ended a frame: decode it and hand it to the loop.
     #[inline(never)]
     fn delimited(&mut self, kept: &mut Retained) -> bool {
-        match self.rx.frame() {
-            Err(_) => {
-                self.lp.frame_error();
-                false
-            }
-            Ok(f) => self.lp.on_frame(f, kept),
-        }
+        let r = match self.rx.take() {
+            Ok((p, sum)) => self.lp.on_payload(p, sum, kept),
+            Err(e) => Err(e),
+        };
+        r.unwrap_or_else(|_| {
+            self.lp.frame_error();
+            false
+        })
     }
 
     /// One control period; `tx` gets its ACTUATOR frame.

@@ -26,13 +26,14 @@ pub mod wire;
 
 pub use device::{Device, Rx, Tx};
 use nalgebra::Vector3;
+use omrctl_core::crc::Crc32;
 use omrctl_core::{
     Estimator, EstimatorInput, EstimatorParams, EstimatorState, Input, Output, PaperCase,
     PaperParams, ParamError, PoseFix, RobotModel, TickClock,
 };
 pub use omrctl_fw_ctl::{Ctrl, CtrlState};
 use snap::{Counters, Retained};
-use wire::{status, Actuator, HostFrame, Sensor};
+use wire::{status, Actuator, FrameError, HostFrame, Parsed, Sensor};
 
 /// The estimator's history of past samples for delayed pose fixes: 8 periods (8 ms). The
 /// link's pose fix carries no age (it is taken as measured at its period, age 0), so the
@@ -248,6 +249,26 @@ impl Loop {
                 false
             }
         }
+    }
+
+    /// [`Self::on_frame`] of a decoded payload and its CRC-32 (what the receiver hands
+    /// over): a SENSOR frame is parsed into the pending slot where it lies. `Err` for a
+    /// frame to drop (the caller counts it).
+    #[inline(always)]
+    pub fn on_payload(
+        &mut self,
+        p: &[u8],
+        sum: Crc32,
+        kept: &mut Retained,
+    ) -> Result<bool, FrameError> {
+        Ok(match wire::parse_host_into(p, sum, &mut self.pending)? {
+            Parsed::Sensor => false,
+            Parsed::Tick { .. } => true,
+            Parsed::Command { .. } => {
+                kept.forget();
+                false
+            }
+        })
     }
 
     /// After a warm boot or a watchdog trip: the encoders' and the clock's reference

@@ -179,10 +179,36 @@ pub fn parse_host(p: &[u8]) -> Result<HostFrame, FrameError> {
     parse_host_summed(p, sum)
 }
 
+/// What a host frame is, once parsed by [`parse_host_into`] (a SENSOR frame's fields are
+/// in the slot it was given).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parsed {
+    Sensor,
+    Tick { seq: u16 },
+    Command { seq: u16, op: u8 },
+}
+
 /// [`parse_host`] of `p`, given `sum`, a CRC-32 run over all of `p` (the receiver's
 /// decode computes it as it goes): the CRC holds exactly when the sum of the payload
 /// with its own CRC is the residue ([`omrctl_core::crc::RESIDUE`]).
 pub fn parse_host_summed(p: &[u8], sum: Crc32) -> Result<HostFrame, FrameError> {
+    let mut slot = None;
+    match parse_host_into(p, sum, &mut slot)? {
+        Parsed::Sensor => slot.map(HostFrame::Sensor).ok_or(FrameError::Kind),
+        Parsed::Tick { seq } => Ok(HostFrame::Tick { seq }),
+        Parsed::Command { seq, op } => Ok(HostFrame::Command { seq, op }),
+    }
+}
+
+/// [`parse_host_summed`] with a SENSOR frame's fields written into `slot` where it lies
+/// (the loop's pending frame: no copy of the frame on its way there). `slot` is written
+/// only when the frame is a valid SENSOR or SENSOR_TRAJ frame.
+#[inline(always)]
+pub fn parse_host_into(
+    p: &[u8],
+    sum: Crc32,
+    slot: &mut Option<Sensor>,
+) -> Result<Parsed, FrameError> {
     if p.len() < HEADER + CRC {
         return Err(FrameError::Kind);
     }
@@ -201,7 +227,7 @@ pub fn parse_host_summed(p: &[u8], sum: Crc32) -> Result<HostFrame, FrameError> 
                 return Err(FrameError::Kind);
             };
             let fix = fix_of(p, b)?;
-            Ok(HostFrame::Sensor(Sensor {
+            *slot = Some(Sensor {
                 seq,
                 enc: [0, 1, 2].map(|i| le32(p, b + 4 * i) as i32),
                 gyro: f32::from_bits(le32(p, b + 12)),
@@ -209,7 +235,8 @@ pub fn parse_host_summed(p: &[u8], sum: Crc32) -> Result<HostFrame, FrameError> 
                 q_d: f3(p, b + 29),
                 dq_d: f3(p, b + 41),
                 ddq_d: f3(p, b + 53),
-            }))
+            });
+            Ok(Parsed::Sensor)
         }
         (SENSOR_TRAJ, SENSOR_TRAJ_BODY | SENSOR_TRAJ_BODY_NO_FIX) => {
             // The fix's 12 bytes are there exactly when fix_valid = 1.
@@ -224,7 +251,7 @@ pub fn parse_host_summed(p: &[u8], sum: Crc32) -> Result<HostFrame, FrameError> 
             let Some([q_d, dq_d, ddq_d]) = crate::traj::reference(traj, le32(p, at + 1)) else {
                 return Err(FrameError::Field);
             };
-            Ok(HostFrame::Sensor(Sensor {
+            *slot = Some(Sensor {
                 seq,
                 enc: [0, 1, 2].map(|i| le32(p, b + 4 * i) as i32),
                 gyro: f32::from_bits(le32(p, b + 12)),
@@ -232,11 +259,12 @@ pub fn parse_host_summed(p: &[u8], sum: Crc32) -> Result<HostFrame, FrameError> 
                 q_d,
                 dq_d,
                 ddq_d,
-            }))
+            });
+            Ok(Parsed::Sensor)
         }
-        (TICK, 0) => Ok(HostFrame::Tick { seq }),
+        (TICK, 0) => Ok(Parsed::Tick { seq }),
         (COMMAND, COMMAND_BODY) => match p.get(b).copied() {
-            Some(OP_FORGET) => Ok(HostFrame::Command { seq, op: OP_FORGET }),
+            Some(OP_FORGET) => Ok(Parsed::Command { seq, op: OP_FORGET }),
             _ => Err(FrameError::Field),
         },
         _ => Err(FrameError::Kind),
@@ -458,6 +486,53 @@ mod tests {
         );
         let n = tick_payload(8, Some(9), &mut buf);
         assert_eq!(parse_host(&buf[..n]), Err(FrameError::Field), "unknown op");
+    }
+
+    /// The pending slot is written only by a valid SENSOR frame: a TICK, a frame with a
+    /// bad CRC and one with a bad field leave what it held.
+    #[test]
+    fn the_slot_is_written_only_by_a_valid_sensor_frame() {
+        let summed = |p: &[u8]| {
+            let mut c = Crc32::new();
+            c.update(p);
+            c
+        };
+        let held = Sensor {
+            seq: 99,
+            fix: None,
+            ..sensor()
+        };
+        let new = sensor();
+        let mut buf = [0u8; 96];
+        let mut slot = Some(held);
+        let n = tick_payload(7, None, &mut buf);
+        assert_eq!(
+            parse_host_into(&buf[..n], summed(&buf[..n]), &mut slot),
+            Ok(Parsed::Tick { seq: 7 })
+        );
+        assert_eq!(slot, Some(held));
+        let n = sensor_payload(&new, &mut buf);
+        buf[HEADER + 5] ^= 0x10;
+        assert_eq!(
+            parse_host_into(&buf[..n], summed(&buf[..n]), &mut slot),
+            Err(FrameError::Crc)
+        );
+        assert_eq!(slot, Some(held));
+        let n = sensor_payload(&new, &mut buf);
+        buf[HEADER + 16] = 2; // fix_valid neither 0 nor 1, under a valid CRC
+        let c = crc32(&buf[..n - CRC]);
+        buf[n - CRC..n].copy_from_slice(&c.to_le_bytes());
+        assert_eq!(
+            parse_host_into(&buf[..n], summed(&buf[..n]), &mut slot),
+            Err(FrameError::Field)
+        );
+        assert_eq!(slot, Some(held));
+        let n = sensor_payload(&new, &mut buf);
+        assert_eq!(
+            parse_host_into(&buf[..n], summed(&buf[..n]), &mut slot),
+            Ok(Parsed::Sensor)
+        );
+        assert_eq!(slot, Some(new));
     }
 
     fn traj() -> SensorTraj {
