@@ -239,7 +239,7 @@ typedef struct {
    */
   uint32_t leak;
   /**
-   * True (default): freeze the adaptation while some |e_i|/ρ_i >= x_freeze or the last voltage was at u_max, and recover (plain surface, sliding-mode term alone) while some |e_i| >= x_max ρ_i (D8); False: the clamped law throughout.
+   * True (default): freeze the adaptation while some |e_i|/ρ_i >= x_freeze or the last voltage was at u_max, adapt on the prediction error alone while the last voltage was held at the traction limit f_max (D10), and recover (plain surface, sliding-mode term alone) while some |e_i| >= x_max ρ_i (D8); False: the clamped law throughout.
    */
   bool recovery;
   /**

@@ -124,7 +124,7 @@ macro_rules! __param_table {
                 /// The guards of the step: near or outside the funnel wall (D8), and on the
                 /// interval.
                 guard: GuardParams {
-                    recovery: flag = "True (default): freeze the adaptation while some |e_i|/ρ_i >= x_freeze or the last voltage was at u_max, and recover (plain surface, sliding-mode term alone) while some |e_i| >= x_max ρ_i (D8); False: the clamped law throughout.",
+                    recovery: flag = "True (default): freeze the adaptation while some |e_i|/ρ_i >= x_freeze or the last voltage was at u_max, adapt on the prediction error alone while the last voltage was held at the traction limit f_max (D10), and recover (plain surface, sliding-mode term alone) while some |e_i| >= x_max ρ_i (D8); False: the clamped law throughout.",
                         range any, paper true;
                     x_freeze: scalar = "x_freeze in (0, 1]: with recovery, the adaptation is frozen while some |e_i|/ρ_i >= x_freeze. Default 0.9.",
                         range half_open_unit, paper c(0.9);

@@ -57,7 +57,7 @@ pub struct omrctl_params {
     pub realisation: u32,
     /// Where the σ-modification of ϑ̂_a pulls: "zero" (the paper's law) or "prior" (D9). C: `OMRCTL_LEAK_ZERO` or `OMRCTL_LEAK_PRIOR`.
     pub leak: u32,
-    /// True (default): freeze the adaptation while some |e_i|/ρ_i >= x_freeze or the last voltage was at u_max, and recover (plain surface, sliding-mode term alone) while some |e_i| >= x_max ρ_i (D8); False: the clamped law throughout.
+    /// True (default): freeze the adaptation while some |e_i|/ρ_i >= x_freeze or the last voltage was at u_max, adapt on the prediction error alone while the last voltage was held at the traction limit f_max (D10), and recover (plain surface, sliding-mode term alone) while some |e_i| >= x_max ρ_i (D8); False: the clamped law throughout.
     pub recovery: bool,
     /// x_freeze in (0, 1]: with recovery, the adaptation is frozen while some |e_i|/ρ_i >= x_freeze. Default 0.9.
     pub x_freeze: f32,
