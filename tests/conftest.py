@@ -13,8 +13,7 @@ from omrctl.loop import SimResult
 from tests.system_deps import require
 
 _GL_PROBE = (
-    "import omrctl.world.mujoco, mujoco; "
-    "mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 8, 8).close()"
+    "import omrctl.world.mujoco, mujoco; mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 8, 8).close()"
 )
 
 

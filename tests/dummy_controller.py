@@ -38,15 +38,15 @@ class ComputedTorquePD:
     from (9)-(10).  rho follows (15) with Case 1's constants so the funnel is checked.
     """
 
-    def __init__(self, p: PlantParams | None = None, kp: float = 25.0, kd: float = 10.0,
-                 nan_after: float | None = None) -> None:
+    def __init__(
+        self, p: PlantParams | None = None, kp: float = 25.0, kd: float = 10.0, nan_after: float | None = None
+    ) -> None:
         self.p = p if p is not None else PlantParams()
         self.kp, self.kd = kp, kd
         self.nan_after = nan_after
         self.seen: list[tuple[Vec3, Vec3]] = []
 
-    def step(self, t: float, xi: Vec3, xi_dot: Vec3, xi_d: Vec3, xi_d_dot: Vec3,
-             xi_d_ddot: Vec3) -> DummyOut:
+    def step(self, t: float, xi: Vec3, xi_dot: Vec3, xi_d: Vec3, xi_d_dot: Vec3, xi_d_ddot: Vec3) -> DummyOut:
         p = self.p
         self.seen.append((xi, xi_dot))
         e = (xi[0] - xi_d[0], xi[1] - xi_d[1], xi[2] - xi_d[2])
@@ -67,5 +67,3 @@ class ComputedTorquePD:
         uu = (u[0], u[1], u[2])
         z = (0.0, 0.0, 0.0)
         return DummyOut(uu, uu, z, 1.0, ed, e, e, rho, 4.0, z, z, False, viol, False)
-
-

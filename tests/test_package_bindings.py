@@ -85,9 +85,21 @@ def splitmix64(seed: int):
 
 def test_paper_case_1_values() -> None:
     p = omrctl.Params.paper(case=1)
-    scalars = dict(lambda_s=1.0, k_s=1.0, gamma_1=1.0, gamma_2=1.0, sigma_1=0.1, g_o=0.1,
-                   b_max=8.0, w=0.5, beta=1.0, l=0.4, boundary_layer=0.05, u_max=12.0,
-                   x_max=0.999)
+    scalars = dict(
+        lambda_s=1.0,
+        k_s=1.0,
+        gamma_1=1.0,
+        gamma_2=1.0,
+        sigma_1=0.1,
+        g_o=0.1,
+        b_max=8.0,
+        w=0.5,
+        beta=1.0,
+        l=0.4,
+        boundary_layer=0.05,
+        u_max=12.0,
+        x_max=0.999,
+    )
     for name, value in scalars.items():
         got = getattr(p, name)
         assert isinstance(got, float) and got == value, name
@@ -246,7 +258,7 @@ def test_step_output_fields_shapes_and_types() -> None:
     r = repr(out)
     assert r.startswith("Output(u=[") and "switch=" in r and "funnel_violated=" in r
     # e and rho are what the paper defines: e = xi - xi_d, rho(0) = rho_0.
-    t, xi, _, xi_d, _, _ = inputs(0.0)
+    _, xi, _, xi_d, _, _ = inputs(0.0)
     first = omrctl.Controller(omrctl.Params.paper(1)).step(*inputs(0.0))
     np.testing.assert_allclose(first.e, np.subtract(xi, xi_d), rtol=0, atol=1e-15)
     np.testing.assert_array_equal(first.rho, [0.5] * 3)
@@ -350,7 +362,7 @@ def test_rejected_step_leaves_the_state_unchanged(case: int, dtype: str) -> None
     assert after == before
     assert after.to_dict()["steps"] == 4
     # The next good step is bit for bit that of the controller that never saw it.
-    for a, b in zip(run(ctrl, 3, t0=0.004), run(twin, 3, t0=0.004)):
+    for a, b in zip(run(ctrl, 3, t0=0.004), run(twin, 3, t0=0.004), strict=True):
         assert_outputs_identical(a, b)
     assert ctrl.snapshot() == twin.snapshot()
 
@@ -368,9 +380,7 @@ _vec = st.lists(_real, min_size=3, max_size=3)
     t=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(0.0, 1.0)),
     vecs=st.lists(_vec, min_size=5, max_size=5),
 )
-def test_any_input_gives_an_output_or_a_step_error_and_no_change(
-    dtype: str, t: float, vecs: list[list[float]]
-) -> None:
+def test_any_input_gives_an_output_or_a_step_error_and_no_change(dtype: str, t: float, vecs: list[list[float]]) -> None:
     ctrl = omrctl.Controller(omrctl.Params.paper(1), dtype=dtype)
     run(ctrl, 3)
     before = ctrl.snapshot()
@@ -425,7 +435,7 @@ def test_snapshot_pickle_round_trip_continues_bit_for_bit(dtype: str) -> None:
     assert snap == ctrl.snapshot() and snap.dtype == dtype and snap.steps == 50
     other = omrctl.Controller(p, dtype=dtype)
     other.restore(snap)
-    for a, b in zip(run(ctrl, 20, t0=0.05), run(other, 20, t0=0.05)):
+    for a, b in zip(run(ctrl, 20, t0=0.05), run(other, 20, t0=0.05), strict=True):
         assert_outputs_identical(a, b)
     # A whole controller pickles too (params, dtype and state).
     clone = pickle.loads(pickle.dumps(ctrl))
@@ -439,8 +449,14 @@ def test_snapshot_dict_round_trip(dtype: str) -> None:
     run(ctrl, 7)
     snap = ctrl.snapshot()
     d = snap.to_dict()
-    shapes = {"theta_a_hat": (6, 3), "theta_b_hat": (45, 3), "s_hat": (3,), "u_prev": (3,),
-              "q_u_a_prev": (3,), "elapsed": ()}
+    shapes = {
+        "theta_a_hat": (6, 3),
+        "theta_b_hat": (45, 3),
+        "s_hat": (3,),
+        "u_prev": (3,),
+        "q_u_a_prev": (3,),
+        "elapsed": (),
+    }
     assert list(d) == list(shapes) + ["t_prev", "steps", "checksum"]
     for k, shape in shapes.items():
         assert np.shape(d[k]) == shape and np.asarray(d[k]).dtype == np.dtype(dtype), k
@@ -495,7 +511,7 @@ def test_restore_rejects_bad_snapshots_and_keeps_the_state() -> None:
 
     # The other dtype is rejected, not silently converted; astype converts explicitly.
     as32 = before.astype("float32")
-    with pytest.raises(ValueError, match="float32.*float64"):
+    with pytest.raises(ValueError, match=r"float32.*float64"):
         ctrl.restore(as32)
     assert ctrl.snapshot() == before
     assert as32.astype("float64").dtype == "float64"
@@ -719,8 +735,19 @@ def test_version_matches_the_workspace() -> None:
 
 
 def test_public_names() -> None:
-    for name in ("Params", "Controller", "Output", "Snapshot", "ControllerBank", "BankOutput",
-                 "StepError", "ParamError", "PAPER_SEED", "NB", "__version__"):
+    for name in (
+        "Params",
+        "Controller",
+        "Output",
+        "Snapshot",
+        "ControllerBank",
+        "BankOutput",
+        "StepError",
+        "ParamError",
+        "PAPER_SEED",
+        "NB",
+        "__version__",
+    ):
         assert name in omrctl.__all__ and hasattr(omrctl, name)
     assert omrctl.Controller.__module__ == "omrctl"
     assert omrctl.StepError.__module__ == "omrctl"
@@ -742,7 +769,7 @@ def test_step_into_is_step_bit_for_bit_and_rejects_like_it(dtype: str) -> None:
         b.step_into(t, buf_in, out)
         for name, at, n in layout:
             want = np.atleast_1d(np.asarray(getattr(ref, name), dtype=np.float64))
-            np.testing.assert_array_equal(out[at:at + n], want, err_msg=name)
+            np.testing.assert_array_equal(out[at : at + n], want, err_msg=name)
     assert a.snapshot() == b.snapshot()
     # A rejected step raises as step() does and touches neither the state nor `out`.
     before, kept = b.snapshot(), out.copy()
@@ -778,7 +805,7 @@ def test_bank_step_into_matches_bank_step() -> None:
         assert [m for _, m in failed] == [ref.error[i] for i in range(n) if not ref.ok[i]]
         for name, at, w in layout:
             want = np.asarray(getattr(ref, name), dtype=np.float64).reshape(n, -1)
-            got = out[:, at:at + w]
+            got = out[:, at : at + w]
             ok = np.asarray(ref.ok)
             np.testing.assert_array_equal(got[ok], want[ok], err_msg=name)
             assert np.isnan(got[~ok]).all()

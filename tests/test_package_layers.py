@@ -132,9 +132,7 @@ def import_cycles(graph: Graph) -> list[list[str]]:
 def check(root: Path, layers: Sequence[str] = LAYERS, facade: Sequence[str] = FACADE) -> list[str]:
     """Everything wrong with ``root``'s layering, one line each (empty: all arrows down)."""
     graph = import_graph(root)
-    return upward_imports(graph, layers, facade) + [
-        "import cycle: " + " <-> ".join(c) for c in import_cycles(graph)
-    ]
+    return upward_imports(graph, layers, facade) + ["import cycle: " + " <-> ".join(c) for c in import_cycles(graph)]
 
 
 def test_the_package_imports_only_downward_and_has_no_cycle() -> None:

@@ -31,22 +31,33 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import omrctl
 from omrctl.world.plant import Plant
 from omrctl.world.references import Circle
-
-hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 INPUTS = ("xi", "xi_dot", "xi_d", "xi_d_dot", "xi_d_ddot")
 VECTOR_OUTPUTS = tuple(n for n, kind, _ in omrctl.Output.schema() if kind == "vec3")
 SCALAR_OUTPUTS = tuple(n for n, kind, _ in omrctl.Output.schema() if kind == "scalar")
 TINY = 5e-324  # the smallest subnormal
 SPECIAL = [
-    math.nan, math.inf, -math.inf, 0.0, -0.0, TINY, -TINY, 2.2250738585072014e-308,
-    1e-310, 1e300, -1e300, 1.7976931348623157e308, -1.7976931348623157e308, 3.4e38, 1e39,
+    math.nan,
+    math.inf,
+    -math.inf,
+    0.0,
+    -0.0,
+    TINY,
+    -TINY,
+    2.2250738585072014e-308,
+    1e-310,
+    1e300,
+    -1e300,
+    1.7976931348623157e308,
+    -1.7976931348623157e308,
+    3.4e38,
+    1e39,
 ]
 FAST = settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -149,8 +160,17 @@ def bad_shape(draw: Any) -> tuple[Any, bool]:
 
 
 bad_type = st.sampled_from(
-    [None, "abc", 3.0, [0.0, "x", 0.0], [None, 0.0, 0.0], [[0.0], [1.0], [2.0]],
-     [1j, 0.0, 0.0], (0.0, 0.0, object()), np.array(["1", "2", "3"])]
+    [
+        None,
+        "abc",
+        3.0,
+        [0.0, "x", 0.0],
+        [None, 0.0, 0.0],
+        [[0.0], [1.0], [2.0]],
+        [1j, 0.0, 0.0],
+        (0.0, 0.0, object()),
+        np.array(["1", "2", "3"]),
+    ]
 ).map(lambda v: (v, True))
 
 vector = st.one_of(vec3(), vec3(), vec3(), bad_shape(), bad_type)
@@ -256,9 +276,7 @@ def test_any_call_is_finite_or_raises_and_a_rejection_leaves_no_trace(
     component=st.integers(0, 2),
     bad=st.sampled_from([math.nan, math.inf, -math.inf]),
 )
-def test_a_non_finite_input_is_named_down_to_the_component(
-    dtype: str, which: int, component: int, bad: float
-) -> None:
+def test_a_non_finite_input_is_named_down_to_the_component(dtype: str, which: int, component: int, bad: float) -> None:
     ctrl = omrctl.Controller(omrctl.Params.paper(1), dtype=dtype)
     ctrl.step(*good_inputs(0.0))
     args = list(good_inputs(1e-3))
@@ -370,8 +388,7 @@ def test_bank_mis_shaped_input_raises_step_error_and_steps_nothing(which: int, s
 # --------------------------------------------------------------------------- snapshots
 
 
-SNAPSHOT_SHAPES = {"theta_a_hat": (6, 3), "theta_b_hat": (45, 3), "s_hat": (3,), "u_prev": (3,),
-                   "q_u_a_prev": (3,)}
+SNAPSHOT_SHAPES = {"theta_a_hat": (6, 3), "theta_b_hat": (45, 3), "s_hat": (3,), "u_prev": (3,), "q_u_a_prev": (3,)}
 
 
 @FAST
@@ -404,8 +421,10 @@ def test_restore_takes_exactly_the_finite_snapshots_within_the_limits(
     target = omrctl.Controller(p, dtype=dtype)
     target.step(*good_inputs(0.0))
     before = target.snapshot()
-    finite = all(np.isfinite(np.asarray(snap.to_dict()[k], dtype=np.float64)).all()
-                 for k in list(SNAPSHOT_SHAPES) + ["t_prev", "elapsed"])
+    finite = all(
+        np.isfinite(np.asarray(snap.to_dict()[k], dtype=np.float64)).all()
+        for k in list(SNAPSHOT_SHAPES) + ["t_prev", "elapsed"]
+    )
     if not finite:
         with pytest.raises(ValueError, match=re.escape(f"snapshot `{name}` is not finite")):
             target.restore(snap)
@@ -493,7 +512,8 @@ def invalid_params(draw: Any) -> tuple[dict[str, Any], str]:
     f = draw(st.sampled_from(["theta_a_hat_0", "theta_b_hat_0"]))
     m = np.array(getattr(base, f))
     m[draw(st.integers(0, m.shape[0] - 1)), draw(st.integers(0, 2))] = draw(
-        st.sampled_from([math.nan, math.inf, -math.inf]))
+        st.sampled_from([math.nan, math.inf, -math.inf])
+    )
     return {f: m}, f
 
 
@@ -516,11 +536,13 @@ def test_an_invalid_field_raises_param_error_naming_it(case: tuple[dict[str, Any
 
 @FAST
 @given(
-    field=st.sampled_from(sorted(INVALID_SCALARS) + list(AXIS_FIELDS) + sorted(FLS_FIELDS)
-                          + ["theta_a_hat_0", "theta_b_hat_0", "realisation",
-                             "prescribed_performance", "smooth_switch"]),
-    value=st.sampled_from(["abc", None, [1.0, 2.0], np.zeros((2, 2)), 1j, {"a": 1}, object(),
-                           np.zeros(7)]),
+    field=st.sampled_from(
+        sorted(INVALID_SCALARS)
+        + list(AXIS_FIELDS)
+        + sorted(FLS_FIELDS)
+        + ["theta_a_hat_0", "theta_b_hat_0", "realisation", "prescribed_performance", "smooth_switch"]
+    ),
+    value=st.sampled_from(["abc", None, [1.0, 2.0], np.zeros((2, 2)), 1j, {"a": 1}, object(), np.zeros(7)]),
 )
 def test_a_wrong_type_or_shape_names_the_field(field: str, value: Any) -> None:
     """``replace`` raises TypeError/ValueError naming the field, or (None in a vector
@@ -635,10 +657,10 @@ UNUSABLE = [
     pytest.param({"lambda_s": 1e300}, "lambda_s", id="lambda_s=1e300"),  # s and ψ
     pytest.param({"gamma_2": 1e300}, "gamma_2", id="gamma_2=1e300"),  # the adaptation
     pytest.param({"l": 1e300}, "l", id="l=1e300"),  # Y_a and H
-    pytest.param({"fls_position_widths": 1e-300}, "fls_position_widths",
-                 id="fls_position_widths=1e-300"),  # every exponent -inf: the basis is 0/0
-    pytest.param({"theta_b_hat_0": np.full((45, 3), 1e300)}, "theta_b_hat_0",
-                 id="theta_b_hat_0=1e300"),  # η̂
+    pytest.param(
+        {"fls_position_widths": 1e-300}, "fls_position_widths", id="fls_position_widths=1e-300"
+    ),  # every exponent -inf: the basis is 0/0
+    pytest.param({"theta_b_hat_0": np.full((45, 3), 1e300)}, "theta_b_hat_0", id="theta_b_hat_0=1e300"),  # η̂
 ]
 
 
@@ -657,13 +679,37 @@ def test_parameters_that_make_every_step_fail_are_rejected_by_name(
 # paper's start (hypothesis, minimised); each field alone ran. Both controllers must run
 # them: finite outputs within the limit, or a rejection of the set by name.
 FLOAT32_COMBINATIONS = [
-    pytest.param(dict(alpha_0=4.4e5, l=6.0e4, w=20.0, gamma_2=0.0, sigma_1=0.0, g_o=1.0,
-                      rho_0=1.0, rho_inf=0.5, b_max=math.inf, u_max=math.inf,
-                      boundary_layer=0.0, x_max=0.5),
-                 id="alpha_0=4.4e5,l=6e4,no limits"),
-    pytest.param(dict(rho_0=0.0498, rho_inf=0.0249, x_max=0.999999, b_max=1e6, u_max=1e6,
-                      gamma_2=0.0, sigma_1=0.0, g_o=1.0, boundary_layer=0.0),
-                 id="x_max=1-1e-6,start outside the funnel"),
+    pytest.param(
+        dict(
+            alpha_0=4.4e5,
+            l=6.0e4,
+            w=20.0,
+            gamma_2=0.0,
+            sigma_1=0.0,
+            g_o=1.0,
+            rho_0=1.0,
+            rho_inf=0.5,
+            b_max=math.inf,
+            u_max=math.inf,
+            boundary_layer=0.0,
+            x_max=0.5,
+        ),
+        id="alpha_0=4.4e5,l=6e4,no limits",
+    ),
+    pytest.param(
+        dict(
+            rho_0=0.0498,
+            rho_inf=0.0249,
+            x_max=0.999999,
+            b_max=1e6,
+            u_max=1e6,
+            gamma_2=0.0,
+            sigma_1=0.0,
+            g_o=1.0,
+            boundary_layer=0.0,
+        ),
+        id="x_max=1-1e-6,start outside the funnel",
+    ),
 ]
 
 

@@ -28,13 +28,15 @@ def _properties(cls: ast.ClassDef) -> list[str]:
     return [
         n.name
         for n in cls.body
-        if isinstance(n, ast.FunctionDef) and any(isinstance(d, ast.Name) and d.id == "property" for d in n.decorator_list)
+        if isinstance(n, ast.FunctionDef)
+        and any(isinstance(d, ast.Name) and d.id == "property" for d in n.decorator_list)
     ]
 
 
 def test_generated_stub_blocks_are_up_to_date() -> None:
-    proc = subprocess.run([sys.executable, str(ROOT / "scripts" / "gen-stubs"), "--check"],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "gen-stubs"), "--check"], capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 0, proc.stderr
 
 
@@ -71,7 +73,7 @@ def _c_struct_fields(struct: str) -> list[str]:
     end = text.find("} " + struct + ";")
     assert end >= 0, f"struct {struct} not in {HEADER}"
     start = text.rfind("typedef struct {", 0, end)
-    body = re.sub(r"/\*.*?\*/", "", text[start + len("typedef struct {"):end], flags=re.S)
+    body = re.sub(r"/\*.*?\*/", "", text[start + len("typedef struct {") : end], flags=re.S)
     return re.findall(r"\b(\w+)(?:\[[^\]]*\])?;", body)
 
 

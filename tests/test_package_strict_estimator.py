@@ -11,8 +11,13 @@ import pytest
 
 import omrctl
 
-GOOD: dict[str, Any] = {"t": 0.001, "counts": [1, 2, 3], "gyro_z": 0.0, "u": [0.0, 0.0, 0.0],
-                        "pose_fix": ((0.0, 0.0, 0.0), 0.02)}
+GOOD: dict[str, Any] = {
+    "t": 0.001,
+    "counts": [1, 2, 3],
+    "gyro_z": 0.0,
+    "u": [0.0, 0.0, 0.0],
+    "pose_fix": ((0.0, 0.0, 0.0), 0.02),
+}
 NOT_REAL = [True, np.bool_(False), "0.1", b"1", 1 + 2j, np.complex128(1.0), {0: 1.0}, object()]
 
 
@@ -53,8 +58,13 @@ def test_vectors_refuse_non_reals(bad: Any) -> None:
 def test_good_values_pass_and_counters_wrap() -> None:
     # The ablation of the refusals above: real numbers of every accepted kind go through.
     est = _warm()
-    out = est.update(np.float32(0.001), np.array([2**32 + 1, -1, 3], dtype=np.int64), np.int16(0), u=(1, 2.0, 3),
-                     pose_fix=(0.0, 0.0, 0.0, 0.02))
+    out = est.update(
+        np.float32(0.001),
+        np.array([2**32 + 1, -1, 3], dtype=np.int64),
+        np.int16(0),
+        u=(1, 2.0, 3),
+        pose_fix=(0.0, 0.0, 0.0, 0.02),
+    )
     assert np.all(np.isfinite(out.xi))
 
 

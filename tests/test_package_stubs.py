@@ -48,8 +48,9 @@ def test_stubtest_passes(tmp_path: Path) -> None:
 def test_stubs_type_check_a_typical_use(tmp_path: Path) -> None:
     """Strict mypy accepts ordinary use and catches a wrong one through the stubs."""
     good = tmp_path / "good.py"
-    good.write_text(textwrap.dedent(
-        """
+    good.write_text(
+        textwrap.dedent(
+            """
         import pickle
         import numpy as np
         import numpy.typing as npt
@@ -73,13 +74,16 @@ def test_stubs_type_check_a_typical_use(tmp_path: Path) -> None:
         except omrctl.StepError as e:
             message: str = str(e)
         """
-    ))
+        )
+    )
     r = run_mypy("mypy", "--strict", "--no-incremental", "--config-file", os.devnull, str(good), cwd=tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
 
     bad = tmp_path / "bad.py"
-    bad.write_text("import omrctl\nomrctl.Params.paper(1).replace(realisation='rk4')\n"
-                   "x: str = omrctl.Controller(omrctl.Params.paper()).step(0.0, [0.0]*3, [0.0]*3, [0.0]*3, [0.0]*3, [0.0]*3).det\n")
+    bad.write_text(
+        "import omrctl\nomrctl.Params.paper(1).replace(realisation='rk4')\n"
+        "x: str = omrctl.Controller(omrctl.Params.paper()).step(0.0, [0.0]*3, [0.0]*3, [0.0]*3, [0.0]*3, [0.0]*3).det\n"
+    )
     r = run_mypy("mypy", "--strict", "--no-incremental", "--config-file", os.devnull, str(bad), cwd=tmp_path)
     assert r.returncode == 1, r.stdout + r.stderr
     assert "realisation" in r.stdout and "bad.py:3" in r.stdout, r.stdout

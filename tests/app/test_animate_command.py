@@ -26,8 +26,10 @@ def test_command_animates_a_saved_run_or_runs_a_case(case1_run: SimResult, tmp_p
     assert _cli([str(saved), "--out", str(tmp_path / "saved.gif"), "--fps", "5", "--no-progress"]) == 0
     with Image.open(tmp_path / "saved.gif") as im:
         assert im.n_frames == 6
-    assert _cli(["--case", "2", "--duration", "0.5", "--fps", "4", "--out", str(tmp_path / "case2.gif"),
-                 "--no-progress"]) == 0
+    assert (
+        _cli(["--case", "2", "--duration", "0.5", "--fps", "4", "--out", str(tmp_path / "case2.gif"), "--no-progress"])
+        == 0
+    )
     with Image.open(tmp_path / "case2.gif") as im:
         assert im.n_frames == 3
     with pytest.raises(ValueError, match="--render"):
@@ -38,8 +40,19 @@ def test_command_animates_a_saved_run_or_runs_a_case(case1_run: SimResult, tmp_p
 
 @pytest.mark.usefixtures("offscreen_gl")
 def test_command_runs_and_renders_on_mujoco(tmp_path: Path) -> None:
-    argv = ["--plant", "mujoco", "--duration", "0.5", "--fps", "4", "--out", str(tmp_path / "top.gif"),
-            "--render", str(tmp_path / "clip.gif"), "--no-progress"]
+    argv = [
+        "--plant",
+        "mujoco",
+        "--duration",
+        "0.5",
+        "--fps",
+        "4",
+        "--out",
+        str(tmp_path / "top.gif"),
+        "--render",
+        str(tmp_path / "clip.gif"),
+        "--no-progress",
+    ]
     assert _cli(argv) == 0
     for name in ("top.gif", "clip.gif"):
         with Image.open(tmp_path / name) as im:

@@ -26,9 +26,9 @@ import numpy as np
 import pytest
 
 import omrctl
+from omrctl.core.numpy_step import NumpyBank, NumpyController, NumpyOutput
 from omrctl.world.plant import Plant, PlantBank
 from omrctl.world.references import Circle
-from omrctl.core.numpy_step import NumpyBank, NumpyController, NumpyOutput
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -194,9 +194,25 @@ def test_compare_python_runs_end_to_end(tmp_path: Path) -> None:
     """benches/compare_python.py with minimal repeats: it runs and writes its outputs."""
     pytest.importorskip("matplotlib")
     plot, out = tmp_path / "scaling.png", tmp_path / "python.json"
-    proc = subprocess.run([sys.executable, str(ROOT / "benches" / "compare_python.py"), "--repeats", "1",
-                           "--target-ms", "1", "--sim-repeats", "1", "--plot", str(plot), "--json", str(out)],
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "benches" / "compare_python.py"),
+            "--repeats",
+            "1",
+            "--target-ms",
+            "1",
+            "--sim-repeats",
+            "1",
+            "--plot",
+            str(plot),
+            "--json",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     r = json.loads(out.read_text())
     assert plot.stat().st_size > 0

@@ -38,5 +38,3 @@ def test_progress_bar_modes(capsys: pytest.CaptureFixture[str]) -> None:
     assert "100.0%" in capsys.readouterr().err
     simulate(ComputedTorquePD(), duration=0.2, rate_hz=1000.0)
     assert capsys.readouterr().err == ""
-
-

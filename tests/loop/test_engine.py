@@ -24,8 +24,16 @@ def _rows_run(blocks: Any, plant: Any, xi0: np.ndarray, **kw: Any) -> tuple[Any,
     n = xi0.shape[0]
     acc = MetricsAccumulator(n, t_end=2.0, tail_window=0.5, period=1e-3)
     rec = Recorder(("t", "xi", "u_plant", "alive"))
-    loop = run(blocks, plant, Circle(), rate_hz=1000.0, duration=2.0, xi0=xi0,
-               observers=[Accumulate(acc, Funnel().rho), rec], **kw)
+    loop = run(
+        blocks,
+        plant,
+        Circle(),
+        rate_hz=1000.0,
+        duration=2.0,
+        xi0=xi0,
+        observers=[Accumulate(acc, Funnel().rho), rec],
+        **kw,
+    )
     return loop, {"summary": acc.summary(), **rec.arrays()}  # type: ignore[dict-item]
 
 
@@ -112,8 +120,16 @@ def test_sensors_compose_and_the_supply_limits_what_the_plant_gets() -> None:
     ctrl_b = omrctl.Controller(omrctl.Params.paper(1))
     a = simulate(ctrl_a, duration=0.5, progress=False, noise=SensorNoise(1e-3, 1e-2, seed=2), delay_steps=2)
     rec = Recorder(("t", "xi", "u_plant"))
-    run(ctrl_b, Plant(), Circle(), rate_hz=1000.0, duration=0.5, xi0=(0.1, 0.1, 0.1),
-        sensor=Delayed(2, Noisy(SensorNoise(1e-3, 1e-2, seed=2))), observers=[rec])
+    run(
+        ctrl_b,
+        Plant(),
+        Circle(),
+        rate_hz=1000.0,
+        duration=0.5,
+        xi0=(0.1, 0.1, 0.1),
+        sensor=Delayed(2, Noisy(SensorNoise(1e-3, 1e-2, seed=2))),
+        observers=[rec],
+    )
     np.testing.assert_array_equal(rec.arrays()["xi"][:, 0], a.xi)
 
     held = Held(0.1, 0.05)
@@ -128,8 +144,17 @@ def test_sensors_compose_and_the_supply_limits_what_the_plant_gets() -> None:
             return self.inner.step(t, xi, *rest)
 
     rec2 = Recorder(("t", "u", "u_plant", "limited"))
-    run(Spy(), Plant(), Circle(), rate_hz=1000.0, duration=0.3, xi0=(0.1, 0.1, 0.1), sensor=held,
-        actuator=SupplyLimit(3.0), observers=[rec2])
+    run(
+        Spy(),
+        Plant(),
+        Circle(),
+        rate_hz=1000.0,
+        duration=0.3,
+        xi0=(0.1, 0.1, 0.1),
+        sensor=held,
+        actuator=SupplyLimit(3.0),
+        observers=[rec2],
+    )
     assert len(set(seen[100:150])) == 1 and seen[99] != seen[100] != seen[152]  # stale for 50 ms
     r = rec2.arrays()
     assert np.abs(r["u_plant"]).max() <= 3.0 < np.abs(r["u"]).max()
@@ -140,8 +165,13 @@ def test_a_plant_of_one_row_of_arrays_drives_a_single_controller() -> None:
     a = simulate(omrctl.Controller(omrctl.Params.paper(2)), duration=1.0, progress=False)
     b = simulate(omrctl.Controller(omrctl.Params.paper(2)), plant=PlantBank(n=1), duration=1.0, progress=False)
     np.testing.assert_allclose(b.xi, a.xi, rtol=1e-12, atol=1e-14)
-    c = simulate(omrctl.Controller(omrctl.Params.paper(2)), plant=Plant(PlantParams()),
-                 disturbance=lambda t: (5.0, 0.0, 0.0), duration=1.0, progress=False)
+    c = simulate(
+        omrctl.Controller(omrctl.Params.paper(2)),
+        plant=Plant(PlantParams()),
+        disturbance=lambda t: (5.0, 0.0, 0.0),
+        duration=1.0,
+        progress=False,
+    )
     assert np.abs(c.xi - a.xi).max() > 1e-4  # the disturbance reached the copy of the plant
 
 
@@ -156,8 +186,9 @@ def test_the_streaming_metrics_are_compute_metrics_in_blocks() -> None:
     want = compute_metrics(t, e, rho, u, q, tail_window=1.0)
     acc = MetricsAccumulator(1, t_end=t[-1], tail_window=1.0)
     for s in range(0, n, 333):
-        acc.update(t[s : s + 333], e[s : s + 333, None], rho[s : s + 333, None], u[s : s + 333, None],
-                   q[s : s + 333, None])
+        acc.update(
+            t[s : s + 333], e[s : s + 333, None], rho[s : s + 333, None], u[s : s + 333, None], q[s : s + 333, None]
+        )
     assert acc.metrics(0) == want
     summ = acc.summary()
     assert summ["iae"][0] == pytest.approx(sum(want.iae), rel=1e-12)

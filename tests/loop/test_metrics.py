@@ -36,9 +36,7 @@ def test_known_values_on_hand_made_arrays() -> None:
     assert m.tail_max_abs_e == pytest.approx([0.1, 1.0, 0.4])
     # trapezoid: constant 0.1 over 10 s; ramp -> 5; triangle spike of height .4, base 2
     assert m.iae == pytest.approx([1.0, 5.0, 0.4])
-    assert m.rms == pytest.approx(
-        [0.1, math.sqrt(np.mean(np.linspace(0, 1, 11) ** 2)), math.sqrt(0.16 / 11)]
-    )
+    assert m.rms == pytest.approx([0.1, math.sqrt(np.mean(np.linspace(0, 1, 11) ** 2)), math.sqrt(0.16 / 11)])
     assert m.max_abs_u == pytest.approx([2.0, 1.0, 3.0])
     # ZOH left sum over samples 0..9: 4 + 9 each second; u_2 = 1 on 5 of them
     assert m.control_energy == pytest.approx(10 * (4.0 + 9.0) + 5 * 1.0)

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from omrctl.loop import SimResult, simulate
 from omrctl.world.plant import Plant, SensorNoise
 from omrctl.world.references import Circle, FigureEight, sample_reference
-from omrctl.loop import SimResult, simulate
 from tests.dummy_controller import ComputedTorquePD
 
 
@@ -21,8 +21,7 @@ def test_tracks_the_paper_circle_and_fills_arrays() -> None:
     res = simulate(ComputedTorquePD(), duration=20.0, rate_hz=1000.0, progress=False)
     n = 20001
     assert res.completed and res.n_samples == n
-    for name in ("xi", "xi_dot", "xi_d", "xi_d_dot", "xi_d_ddot", "u", "u_a", "u_s", "s",
-                 "eps", "e", "rho", "s_hat"):
+    for name in ("xi", "xi_dot", "xi_d", "xi_d_dot", "xi_d_ddot", "u", "u_a", "u_s", "s", "eps", "e", "rho", "s_hat"):
         arr = getattr(res, name)
         assert arr.shape == (n, 3), name
         assert np.isfinite(arr).all(), name
@@ -32,6 +31,7 @@ def test_tracks_the_paper_circle_and_fills_arrays() -> None:
     assert res.t[-1] == pytest.approx(20.0)
     p, v, a = sample_reference(Circle(), res.t[::997])
     np.testing.assert_allclose(res.xi_d[::997], p, atol=1e-15)
+    np.testing.assert_allclose(res.xi_d_dot[::997], v, atol=1e-15)
     np.testing.assert_allclose(res.xi_d_ddot[::997], a, atol=1e-15)
     np.testing.assert_array_equal(res.xi[0], [0.1, 0.1, 0.1])
     np.testing.assert_allclose(res.e, res.tracking_error, atol=1e-15)  # no noise/delay
@@ -62,8 +62,7 @@ def test_recorded_u_is_what_the_plant_received() -> None:
 
 
 def test_nonfinite_output_stops_and_truncates() -> None:
-    res = simulate(ComputedTorquePD(nan_after=0.5), duration=2.0, rate_hz=100.0,
-                   progress=False)
+    res = simulate(ComputedTorquePD(nan_after=0.5), duration=2.0, rate_hz=100.0, progress=False)
     assert not res.completed
     assert res.n_samples == 52  # t = 0 .. 0.51; the NaN sample is kept
     assert math.isnan(res.u[-1, 1]) and not res.metrics.finite
@@ -81,8 +80,9 @@ def test_measurement_delay_and_noise() -> None:
     np.testing.assert_array_equal(seen[:3], np.repeat(res.xi[:1], 3, axis=0))
 
     ctl2 = ComputedTorquePD()
-    noisy = simulate(ctl2, duration=2.0, rate_hz=200.0, progress=False,
-                     noise=SensorNoise(sigma_xi=1e-3, sigma_xi_dot=1e-2, seed=1))
+    noisy = simulate(
+        ctl2, duration=2.0, rate_hz=200.0, progress=False, noise=SensorNoise(sigma_xi=1e-3, sigma_xi_dot=1e-2, seed=1)
+    )
     diff = noisy.e - noisy.tracking_error  # controller's view vs truth
     assert 5e-4 < diff.std() < 2e-3
     assert noisy.metrics.funnel_held
@@ -91,10 +91,18 @@ def test_measurement_delay_and_noise() -> None:
 def test_disturbance_and_other_reference() -> None:
     d = (2.0, -1.0, 0.2)
     ref = FigureEight(a=0.4, omega=0.5)
-    res = simulate(ComputedTorquePD(), reference=ref, xi0=(0.0, 0.0, 0.0), duration=6.0,
-                   rate_hz=500.0, disturbance=lambda t: d, progress=False)
-    plain = simulate(ComputedTorquePD(), reference=ref, xi0=(0.0, 0.0, 0.0), duration=6.0,
-                     rate_hz=500.0, progress=False)
+    res = simulate(
+        ComputedTorquePD(),
+        reference=ref,
+        xi0=(0.0, 0.0, 0.0),
+        duration=6.0,
+        rate_hz=500.0,
+        disturbance=lambda t: d,
+        progress=False,
+    )
+    plain = simulate(
+        ComputedTorquePD(), reference=ref, xi0=(0.0, 0.0, 0.0), duration=6.0, rate_hz=500.0, progress=False
+    )
     # an unmodelled constant force leaves a PD steady-state offset ~ d / (m kp)
     tail = res.t > 4.0
     offset = res.tracking_error[tail].mean(axis=0) - plain.tracking_error[tail].mean(axis=0)
@@ -102,8 +110,7 @@ def test_disturbance_and_other_reference() -> None:
 
 
 def test_npz_roundtrip(tmp_path: Path) -> None:
-    res = simulate(ComputedTorquePD(), duration=0.5, rate_hz=100.0, progress=False,
-                   label="case 1")
+    res = simulate(ComputedTorquePD(), duration=0.5, rate_hz=100.0, progress=False, label="case 1")
     path = res.to_npz(tmp_path / "run.npz")
     back = SimResult.from_npz(path)
     for name in ("t", "xi", "u", "rho", "switch", "saturated", "det", "s_hat"):

@@ -33,7 +33,20 @@ def test_paper_case_acceptance(case: int, rate: float) -> None:
 def test_reproduce_command_writes_figures_and_metrics(tmp_path: Path) -> None:
     out = tmp_path / "figs"
     proc = subprocess.run(
-        [sys.executable, "-m", "omrctl", "reproduce", "--out", str(out), "--rates", "", "--duration", "10", "--no-progress", "--check"],
+        [
+            sys.executable,
+            "-m",
+            "omrctl",
+            "reproduce",
+            "--out",
+            str(out),
+            "--rates",
+            "",
+            "--duration",
+            "10",
+            "--no-progress",
+            "--check",
+        ],
         capture_output=True,
         text=True,
         timeout=300,
@@ -44,8 +57,14 @@ def test_reproduce_command_writes_figures_and_metrics(tmp_path: Path) -> None:
         png = out / f"fig{k}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
     report = json.loads((out / "metrics.json").read_text())
-    extra = ["fig5_model_start.png", "learning_paper.png", "learning_recommended.png",
-             "recommended_fig4.png", "recommended_fig7.png", "recommended_fig6.png"]
+    extra = [
+        "fig5_model_start.png",
+        "learning_paper.png",
+        "learning_recommended.png",
+        "recommended_fig4.png",
+        "recommended_fig7.png",
+        "recommended_fig6.png",
+    ]
     assert report["figures"] == [f"fig{k}.png" for k in range(3, 9)] + extra
     for name in extra:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

@@ -48,14 +48,31 @@ def test_without_matplotlib_the_error_names_what_needed_it_and_the_extra(monkeyp
 
 def test_plotting_without_matplotlib_names_the_extra(tmp_path: Path) -> None:
     block = "import sys; sys.modules['matplotlib'] = None\n"
-    proc = subprocess.run([sys.executable, "-c", block + "from omrctl.app.cli import main; "
-                           f"sys.exit(main(['reproduce', '--out', {str(tmp_path)!r}, '--rates', '']))"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            block + "from omrctl.app.cli import main; "
+            f"sys.exit(main(['reproduce', '--out', {str(tmp_path)!r}, '--rates', '']))",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2 and "omrctl[plot]" in proc.stderr, proc.stderr
-    proc = subprocess.run([sys.executable, "-c", block + "import omrctl.view.plots"], capture_output=True, text=True,
-                          timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-c", block + "import omrctl.view.plots"], capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode != 0 and "omrctl[plot]" in proc.stderr
-    proc = subprocess.run([sys.executable, "-c", block + "import omrctl, omrctl.studies.eval, omrctl.studies.faults; "
-                           "print(omrctl.simulate(omrctl.Controller(omrctl.Params.paper(1)), duration=0.1).completed)"],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            block + "import omrctl, omrctl.studies.eval, omrctl.studies.faults; "
+            "print(omrctl.simulate(omrctl.Controller(omrctl.Params.paper(1)), duration=0.1).completed)",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 0 and proc.stdout.strip() == "True", proc.stderr

@@ -32,7 +32,7 @@ def test_robot_outline_puts_the_wheels_at_phi_along_t_i() -> None:
     robot = PlantParams()
     centre, wheels, head = robot_outline((1.0, 2.0, 0.5), robot)
     assert centre.tolist() == [1.0, 2.0]
-    for poly, phi in zip(wheels, PHI):
+    for poly, phi in zip(wheels, PHI, strict=True):
         a = 0.5 + phi
         mid = poly.mean(axis=0)
         np.testing.assert_allclose(mid, [1.0 + 0.4 * math.cos(a), 2.0 + 0.4 * math.sin(a)], atol=1e-12)
@@ -54,7 +54,7 @@ def test_gif_has_one_frame_per_tick_and_shows_the_robot_moving(case1_run: SimRes
 
 
 def test_bad_paths_and_settings_are_refused(case1_run: SimResult, tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="gif or .mp4"):
+    with pytest.raises(ValueError, match=r"gif or \.mp4"):
         animate(case1_run, tmp_path / "run.avi")
     with pytest.raises(ValueError, match="dpi"):
         animate(case1_run, tmp_path / "run.gif", dpi=0)
@@ -73,5 +73,3 @@ def test_mp4_when_ffmpeg_is_there(case1_run: SimResult, tmp_path: Path) -> None:
     require(None if ffmpeg_available() else "ffmpeg is not on PATH (needed for .mp4)")
     path = animate(case1_run, tmp_path / "run.mp4", fps=10.0, dpi=50, progress=False)
     assert path.stat().st_size > 1000
-
-

@@ -18,11 +18,17 @@ def test_mujoco_clip_renders_the_recorded_poses(tmp_path: Path) -> None:
     from omrctl.world.mujoco import MujocoPlant
 
     plant = MujocoPlant(record_every=0.1)
-    omrctl.simulate(omrctl.Controller(omrctl.Params.paper(1)), plant=plant.single(),  # type: ignore[arg-type]
-                    xi0=(0.1, 0.1, 0.1), duration=1.0, progress=False)
+    omrctl.simulate(
+        omrctl.Controller(omrctl.Params.paper(1)),
+        plant=plant.single(),  # type: ignore[arg-type]
+        xi0=(0.1, 0.1, 0.1),
+        duration=1.0,
+        progress=False,
+    )
     assert len(plant.recorded_t) == 11
-    path = render_clip(plant, tmp_path / "clip.gif", width=160, height=120, progress=False,
-                       reference_xy=[[0.5, 0.0], [0.0, 0.5]])
+    path = render_clip(
+        plant, tmp_path / "clip.gif", width=160, height=120, progress=False, reference_xy=[[0.5, 0.0], [0.0, 0.5]]
+    )
     with Image.open(path) as im:
         assert im.n_frames == 11 and im.size == (160, 120)
         im.seek(0)

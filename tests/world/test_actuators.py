@@ -23,4 +23,3 @@ def test_the_supply_clips_each_wheel_to_plus_minus_volts() -> None:
 def test_a_supply_of_no_volts_is_refused(volts: float) -> None:
     with pytest.raises(ValueError, match="SupplyLimit: volts must be > 0"):
         SupplyLimit(volts)
-

@@ -24,8 +24,9 @@ REFERENCES: list[Reference] = [
     FigureEight(a=0.6, b=0.4, omega=-0.7, heading="tangent", heading0=0.3),
     FigureEight(a=-0.5, omega=0.5, heading="tangent"),
     LineWithHeading(),
-    LineWithHeading(start=(1.0, -1.0), direction=2.0, speed=0.3, heading_start=-1.0,
-                    heading_end=2.0, t_turn=1.0, turn_duration=2.5),
+    LineWithHeading(
+        start=(1.0, -1.0), direction=2.0, speed=0.3, heading_start=-1.0, heading_end=2.0, t_turn=1.0, turn_duration=2.5
+    ),
 ]
 TIMES = np.linspace(0.0, 20.0, 41) + 0.0123  # off-grid, includes LineWithHeading ramps
 
@@ -69,8 +70,7 @@ def test_figure_eight_shape_and_continuous_tangent_heading() -> None:
 
 
 def test_line_with_heading_is_c2_and_reaches_end_heading() -> None:
-    ref = LineWithHeading(speed=0.2, heading_start=0.1, heading_end=1.1, t_turn=2.0,
-                          turn_duration=4.0)
+    ref = LineWithHeading(speed=0.2, heading_start=0.1, heading_end=1.1, t_turn=2.0, turn_duration=4.0)
     assert ref(0.0)[0] == pytest.approx((0.0, 0.0, 0.1))
     assert ref(10.0)[0] == pytest.approx((2.0, 0.0, 1.1))
     # second derivative continuous at the ramp ends (quintic smoothstep)

@@ -23,7 +23,7 @@ def _drive(plant: PlantBank, sensors: list, seconds: float) -> list[list[tuple[n
     out: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in sensors]
     n = round(seconds / DT)
     for k in range(n + 1):
-        for s, rec in zip(sensors, out):
+        for s, rec in zip(sensors, out, strict=True):
             rec.append(s.measure(k * DT, plant))
         if k < n:
             plant.advance(U, DT)
@@ -156,8 +156,12 @@ def test_closed_loop_through_simulate_with_encoders() -> None:
     plant = Plant()
     sensor = EncoderOdometry(gyro=Gyro(seed=3), position="true")
     res = omrctl.simulate(
-        omrctl.Controller(omrctl.Params.paper(1)), plant=plant, xi0=(0.1, 0.1, 0.1),
-        duration=3.0, noise=as_noise_model(sensor, plant), progress=False,
+        omrctl.Controller(omrctl.Params.paper(1)),
+        plant=plant,
+        xi0=(0.1, 0.1, 0.1),
+        duration=3.0,
+        noise=as_noise_model(sensor, plant),
+        progress=False,
     )
     assert res.metrics.funnel_held
     # the controller saw the quantised, differenced velocity, not the truth

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import omrctl
-from omrctl.studies.identify import PlanSpec, plan
 from omrctl.loop.log import COLUMNS, Log, LogError, Playback, RawTap, SensorSpec, log_of_run, read_log, write_log
+from omrctl.studies.identify import PlanSpec, plan
 from omrctl.world.plant import Plant, PlantParams
 
 ROOT = Path(__file__).resolve().parents[3]

@@ -19,8 +19,10 @@ def test_a_dask_cluster_gives_the_local_numbers(tiny_evaluation: Evaluation) -> 
     process."""
     distributed = pytest.importorskip("dask.distributed")
     local = tiny_evaluation
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, connect(cluster.scheduler_address) as client:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        connect(cluster.scheduler_address) as client,
+    ):
         remote = evaluate(tiny(), workers=2, progress=False, executor=client.get_executor())
     assert remote.meta["executor"] != local.meta["executor"]
     assert numbers(remote) == numbers(local)
@@ -28,9 +30,11 @@ def test_a_dask_cluster_gives_the_local_numbers(tiny_evaluation: Evaluation) -> 
 
 
 def test_scheduler_option_without_dask_names_the_extra() -> None:
-    code = ("import sys; sys.modules['dask'] = None; sys.modules['dask.distributed'] = None\n"
-            "from omrctl.app.cli import main; sys.exit(main(['evaluate', '--scheduler', 'tcp://127.0.0.1:1',"
-            " '--no-progress']))")
+    code = (
+        "import sys; sys.modules['dask'] = None; sys.modules['dask.distributed'] = None\n"
+        "from omrctl.app.cli import main; sys.exit(main(['evaluate', '--scheduler', 'tcp://127.0.0.1:1',"
+        " '--no-progress']))"
+    )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "omrctl[distributed]" in proc.stderr

@@ -30,10 +30,14 @@ def test_batch_loop_reproduces_simulate_and_compute_metrics() -> None:
     funnel = Funnel.of(omrctl.Params.paper(1))
     for i in range(n):
         for key in ("paper", "pid"):
-            ctrl = (omrctl.Controller(omrctl.Params.paper(1, seed=draws.seeds[i])) if key == "paper"
-                    else PID(PIDGains.from_bandwidth(10.0), funnel=funnel))
-            sim = simulate(ctrl, plant=Plant(draws.plants[i]), xi0=draws.xi0[i], duration=duration,
-                           rate_hz=1000.0, progress=False)
+            ctrl = (
+                omrctl.Controller(omrctl.Params.paper(1, seed=draws.seeds[i]))
+                if key == "paper"
+                else PID(PIDGains.from_bandwidth(10.0), funnel=funnel)
+            )
+            sim = simulate(
+                ctrl, plant=Plant(draws.plants[i]), xi0=draws.xi0[i], duration=duration, rate_hz=1000.0, progress=False
+            )
             m = compute_metrics(sim.t, sim.tracking_error, sim.rho, sim.u, sim.switch, tail_window=1.0)
             got = {k: float(v[i]) for k, v in res.runs[key].metrics.items()}
             want = {

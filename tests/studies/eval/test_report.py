@@ -26,15 +26,30 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
     )
     assert proc.returncode == 0, proc.stderr
     text = out.read_text()
-    for heading in ("## The paper's claims, measured", "## The recommended preset's targets", "### Baseline tuning",
-                    "### Push recovery", "### Control-rate sweep", "### Failures", "## ±30 % Monte Carlo at 200 Hz",
-                    "## MuJoCo plant"):
+    for heading in (
+        "## The paper's claims, measured",
+        "## The recommended preset's targets",
+        "### Baseline tuning",
+        "### Push recovery",
+        "### Control-rate sweep",
+        "### Failures",
+        "## ±30 % Monte Carlo at 200 Hz",
+        "## MuJoCo plant",
+    ):
         assert heading in text
     for claim in ("**(i)", "**(ii)", "**(iii)", "**(iv)"):
         assert claim in text
     figs = out.parent / "evaluation"
-    for name in ("tuning", "success", "mc_boxplots", "exact_boxplots", "traces_circle1",
-                 "push_sweep", "push_traces", "rate_sweep"):
+    for name in (
+        "tuning",
+        "success",
+        "mc_boxplots",
+        "exact_boxplots",
+        "traces_circle1",
+        "push_sweep",
+        "push_traces",
+        "rate_sweep",
+    ):
         png = figs / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
         assert f"evaluation/{name}.png" in text
@@ -55,9 +70,21 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
             assert c["runs"] == SuiteConfig.quick().n_runs
             assert c["success"] == c["runs"], (preset, j["scenario"], j["condition"], c)
             assert c["max_ratio"]["max"] < 1.0
-        assert set(j["controllers"]) >= {"paper", "recommended", "literal", "no_composite", "no_pp", "no_switch",
-                                         "pid", "ct", "no_fuzzy", "rec_no_adapt", "rec_no_composite",
-                                         "rec_no_fuzzy", "ct_no_eta"}
+        assert set(j["controllers"]) >= {
+            "paper",
+            "recommended",
+            "literal",
+            "no_composite",
+            "no_pp",
+            "no_switch",
+            "pid",
+            "ct",
+            "no_fuzzy",
+            "rec_no_adapt",
+            "rec_no_composite",
+            "rec_no_fuzzy",
+            "ct_no_eta",
+        }
         # The mechanism the claims rest on (docs/derivation.md §4, §9): the paper preset's
         # b_max cap binds on every step but the first on the circles and the line (share
         # 1 - 1/6000 on 6 s at 1 kHz) and on >= 99.7 % of the steps of the figure-eight; the
@@ -86,14 +113,18 @@ def test_quick_evaluation_writes_the_report_and_both_presets_hold_the_funnel(
     tr = [j for j in results["jobs"] if j["group"] == "traction"]
     assert [j["condition"] for j in tr] == list(SuiteConfig.quick().traction_conditions)
     assert all(j["condition_spec"]["model_mu"] is not None for j in tr)
-    assert all(c["slip_time"] is not None and c["max_slip_late"] is not None for j in tr for c in j["controllers"].values())
+    assert all(
+        c["slip_time"] is not None and c["max_slip_late"] is not None for j in tr for c in j["controllers"].values()
+    )
 
 
 def test_results_dict_is_json_and_has_every_job_and_controller(tiny_evaluation: Evaluation) -> None:
     ev = tiny_evaluation
     d = json.loads(json.dumps(results_dict(ev)))  # plain JSON: no numpy scalar, no NaN or inf left raw
     assert d["command"] == command(ev.config) == "omrctl evaluate --runs 2"  # not quick: the full suite's flags
-    assert command(SuiteConfig.quick()) == "omrctl evaluate --quick" and command(SuiteConfig.full()) == "omrctl evaluate"
+    assert (
+        command(SuiteConfig.quick()) == "omrctl evaluate --quick" and command(SuiteConfig.full()) == "omrctl evaluate"
+    )
     assert [(j["group"], j["scenario"], j["condition"]) for j in d["jobs"]] == [
         (r.job.group, r.job.scenario, r.job.condition.key) for r in ev.results
     ]

@@ -27,6 +27,7 @@ def test_every_harder_plant_makes_the_paper_preset_work_harder() -> None:
     """Each plant option, alone, raises the paper preset's tail error and control
     energy against the paper's plant on the same draws (2 runs of 6 s). Measured: tail
     x1.2 (payload) to x4.9 (friction), energy x1.3 (h x10) to x2.9 (friction)."""
+
     def job(cond: object) -> dict[str, np.ndarray]:
         j = Job("plant", "circle1", cond, ("paper",), 2, 1000.0, 6.0, 7, 2.0, 10.0, 20.0)  # type: ignore[arg-type]
         return run_job(j).runs["paper"].metrics

@@ -68,8 +68,12 @@ def test_failures_are_counted_by_controller_and_message(tiny_evaluation: Evaluat
     lines = failure_table(ev).splitlines()
     n = sum(1 for jr in ev.results if jr.job.group in ("main", "sweep", "push") and "literal" in jr.runs)
     label = CONTROLLERS["literal"].label
-    assert lines == ["| controller | failure | runs |", "|---|---|---|",
-                     f"| {label} | input `xi[0]` is not finite | {n} |", f"| {label} | overflow | {n} |"]
+    assert lines == [
+        "| controller | failure | runs |",
+        "|---|---|---|",
+        f"| {label} | input `xi[0]` is not finite | {n} |",
+        f"| {label} | overflow | {n} |",
+    ]
     assert failure_table(ev, groups=("main",)).splitlines()[-1] == f"| {label} | overflow | 6 |"
 
 

@@ -182,9 +182,9 @@ def test_a_stalled_wheel_has_zero_speed_and_the_funnel_holds() -> None:
         if stall.active(t):
             speeds.append(loop.plant.wheel_speeds()[0])  # type: ignore[attr-defined]
 
+    from omrctl.loop import run
     from omrctl.world.plant import Plant
     from omrctl.world.references import Circle
-    from omrctl.loop import run
 
     run(omrctl.Controller(omrctl.Params.paper(1)), Plant(), Circle(), rate_hz=1000, duration=0.05,
         xi0=faults.XI0, on_step=probe)  # fmt: skip

@@ -30,7 +30,6 @@ def test_the_replay_verdict_follows_the_tool_s_exit_status(tmp_path: Path, stall
     assert not judge(stalled, p, periods=STALL.periods, replay=bad).passed
 
 
-
 def test_a_replay_tool_that_cannot_run_fails_the_replay(tmp_path: Path) -> None:
     ok, line = run_replay(["/nonexistent/fil-replay"], tmp_path / "wire.bin")
     assert not ok and line.startswith("replay tool failed to run:")

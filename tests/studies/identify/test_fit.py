@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from omrctl.loop.log import LogError, SensorSpec
 from omrctl.studies.identify import COND_WARN, PlanSpec, fit, plan
 from omrctl.studies.identify.study import differentiated_fit
-from omrctl.loop.log import LogError, SensorSpec
 from omrctl.world.plant import PlantParams
 from tests.identify_helpers import ROBOT, _log, _rel
 

@@ -20,8 +20,8 @@ def test_slip_on_mujoco_shows_and_estimates_the_grip() -> None:
     grip estimated with the constants of a log without slip is near 0.3; on a floor of
     mu = 2 the same profile does not slip and gives a lower bound below 2 (both sides)."""
     pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
-    from omrctl.studies.identify import estimate_grip
     from omrctl.loop.log.signals import signals_of
+    from omrctl.studies.identify import estimate_grip
     from omrctl.studies.identify.study import excite, noisy_log
     from omrctl.world.mujoco.model import ModelOptions
 

@@ -19,7 +19,6 @@ import pytest
 from omrctl.world.mujoco.model import (
     ModelOptions,
     _axle_height,
-    golden_path,
     golden_xml,
     mass_properties,
     mjcf,
@@ -32,7 +31,9 @@ B = np.array([0.01, 0.015, 0.02])
 
 
 def _mujoco() -> Any:
-    return pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
+    return pytest.importorskip(
+        "mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')"
+    )
 
 
 def test_the_core_package_never_imports_mujoco() -> None:
@@ -66,8 +67,9 @@ def test_roller_envelope_stays_within_a_twentieth_of_a_millimetre() -> None:
     assert math.isclose(geo.centre_distance + geo.semi_minor, 0.05)
     # the minimax fit beats matching the circle's curvature at the roller's middle
     psi = np.linspace(0.0, math.pi / 8, 513)
-    osculating = float(np.abs(_axle_height(math.sqrt(0.05 * geo.semi_minor), geo.semi_minor,
-                                           geo.centre_distance, psi) - 0.05).max())
+    osculating = float(
+        np.abs(_axle_height(math.sqrt(0.05 * geo.semi_minor), geo.semi_minor, geo.centre_distance, psi) - 0.05).max()
+    )
     assert osculating > 3.0 * geo.max_deviation
 
 

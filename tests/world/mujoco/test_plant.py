@@ -15,9 +15,9 @@ import omrctl.world.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headl
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
-from omrctl.loop.baselines import ComputedTorque, PDGains  # noqa: E402
-from omrctl.world.mujoco import ModelOptions, MujocoPlant, equivalent_params  # noqa: E402
-from omrctl.world.plant import PlantBank, PlantParams, h_matrix  # noqa: E402
+from omrctl.loop.baselines import ComputedTorque, PDGains
+from omrctl.world.mujoco import ModelOptions, MujocoPlant, equivalent_params
+from omrctl.world.plant import PlantBank, PlantParams, h_matrix
 
 XI0 = np.array([0.1, 0.1, 0.1])
 DT = 1e-3

@@ -7,14 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import omrctl.world.mujoco  # noqa: F401  (first: picks MUJOCO_GL=egl on a headless machine)
+import omrctl.world.mujoco
 
 pytest.importorskip("mujoco", minversion="4", reason="mujoco >= 4 is not installed (pip install 'omrctl[mujoco]')")
 
-import omrctl  # noqa: E402
-from omrctl.loop.baselines import PID, PIDGains  # noqa: E402
-from omrctl.world.mujoco import ModelOptions, MujocoPlant  # noqa: E402
-from omrctl.loop import SimResult  # noqa: E402
+import omrctl
+from omrctl.loop import SimResult
+from omrctl.loop.baselines import PID, PIDGains
+from omrctl.world.mujoco import ModelOptions, MujocoPlant
 
 XI0 = (0.1, 0.1, 0.1)
 

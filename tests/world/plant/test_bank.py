@@ -23,7 +23,5 @@ def test_plant_bank_matches_scalar_plants() -> None:
             s.advance(u[i].tolist(), 1e-3)
     np.testing.assert_allclose(bank.xi, [s.xi for s in singles], rtol=1e-11, atol=1e-12)
     np.testing.assert_allclose(bank.xi_dot, [s.xi_dot for s in singles], rtol=1e-11, atol=1e-12)
-    np.testing.assert_allclose(
-        bank.wheel_speeds(), [s.wheel_speeds() for s in singles], rtol=1e-11, atol=1e-12
-    )
+    np.testing.assert_allclose(bank.wheel_speeds(), [s.wheel_speeds() for s in singles], rtol=1e-11, atol=1e-12)
     assert bank.t == pytest.approx(0.2)

@@ -118,7 +118,7 @@ def test_without_wheel_forces_the_payload_conserves_both_momenta() -> None:
     c = (pay.mass * pay.offset[0] / m, pay.mass * pay.offset[1] / m)
 
     def com_velocity(p: Plant) -> np.ndarray:
-        x, y, th = p.xi
+        _, _, th = p.xi
         vx, vy, w = p.xi_dot
         q = (math.cos(th) * c[0] - math.sin(th) * c[1], math.sin(th) * c[0] + math.cos(th) * c[1])
         return np.array([vx - w * q[1], vy + w * q[0]])

@@ -18,7 +18,7 @@ def test_perturbed_params_bounds_and_determinism() -> None:
     for name in ("m", "J"):
         assert 0.7 * getattr(base, name) <= getattr(a, name) <= 1.3 * getattr(base, name)
     for name in ("a", "b"):
-        for x, x0 in zip(getattr(a, name), getattr(base, name)):
+        for x, x0 in zip(getattr(a, name), getattr(base, name), strict=True):
             assert 0.7 * x0 <= x <= 1.3 * x0
     g = base.perturbed(1, names=("l",))
     assert g.m == base.m and g.l != base.l

@@ -69,9 +69,7 @@ def test_acceleration_matches_matrix_form_of_eq11(seed: int) -> None:
     np.testing.assert_allclose(fast.acceleration(u), accel_reference(p, xi, xid, u), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(generic.acceleration(u), accel_reference(p, xi, xid, u), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(nominal.acceleration(u), accel_reference(p, xi, xid, u, h=None), rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(
-        disturbed.acceleration(u), accel_reference(p, xi, xid, u, d=d), rtol=1e-12, atol=1e-12
-    )
+    np.testing.assert_allclose(disturbed.acceleration(u), accel_reference(p, xi, xid, u, d=d), rtol=1e-12, atol=1e-12)
 
 
 def test_back_emf_dissipates_energy_with_zero_input() -> None:
@@ -89,9 +87,7 @@ def test_back_emf_dissipates_energy_with_zero_input() -> None:
     assert max(abs(v) for v in plant.xi_dot) < 1e-4
 
 
-def _analytic_equal_motors(
-    p: PlantParams, xi0: Sequence[float], v0: Sequence[float], t: float
-) -> tuple[FArr, FArr]:
+def _analytic_equal_motors(p: PlantParams, xi0: Sequence[float], v0: Sequence[float], t: float) -> tuple[FArr, FArr]:
     """u = 0, h = 0 and equal b_i: H^T H = diag(3/2, 3/2, 3 l^2), so each axis decays."""
     b = p.b[0]
     k_lin = 1.5 * b / (p.r**2 * p.m)
@@ -103,7 +99,11 @@ def _analytic_equal_motors(
 
 
 def _run(
-    p: PlantParams, xi0: Sequence[float], v0: Sequence[float], t_end: float, dt: float,
+    p: PlantParams,
+    xi0: Sequence[float],
+    v0: Sequence[float],
+    t_end: float,
+    dt: float,
     **kw: Any,
 ) -> Plant:
     plant = Plant(p, xi0=xi0, xi_dot0=v0, max_step=10.0, **kw)
