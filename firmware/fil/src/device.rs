@@ -54,7 +54,7 @@ impl Rx {
     }
 
     /// Takes one byte: `true` when it is a delimiter that ends a non-empty frame (then
-    /// [`Self::frame`] parses it). A data byte costs a compare and a store.
+    /// [`Self::frame`] parses it). A data byte costs a compare, a store and a CRC-32 step.
     #[inline(always)]
     pub fn push(&mut self, b: u8) -> bool {
         if b == 0 {
