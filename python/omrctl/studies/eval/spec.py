@@ -75,8 +75,6 @@ __all__ = [
     "sensing_conditions",
 ]
 
-Vec3T = tuple[float, float, float]
-
 
 @dataclass(frozen=True)
 class ControllerSpec:
